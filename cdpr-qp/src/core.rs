@@ -9,20 +9,11 @@ use crate::linalg::{self, Factor, dot};
 use crate::types::{BoundState, Kkt, Settings, Solution, Status, WarmStart};
 use crate::{QpError, validate};
 
-/// `sum |v_i|` with four partial sums.
-fn abs_sum(v: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let mut ch = v.chunks_exact(4);
-    for c in &mut ch {
-        for l in 0..4 {
-            acc[l] += c[l].abs();
-        }
-    }
-    let mut t = (acc[0] + acc[2]) + (acc[1] + acc[3]);
-    for x in ch.remainder() {
-        t += x.abs();
-    }
-    t
+/// `max(a, b)` for numbers known not to be NaN: one `maxsd`, where
+/// `f64::max` pays for its NaN rules with a compare and a blend.
+#[inline(always)]
+fn max_num(a: f64, b: f64) -> f64 {
+    if b > a { b } else { a }
 }
 
 /// Length of the working-set history used to detect cycling of the paper's method.
@@ -35,10 +26,8 @@ pub(crate) struct Core {
     pub(crate) n: usize,
     pub(crate) p: usize,
     pub(crate) settings: Settings,
-    /// `n x n`, column-major, leading dimension `n`: the caller's lower
-    /// triangle, mirrored into the upper one so that row `i` is the
-    /// contiguous column `i` (the gradient is then a set of plain dot
-    /// products).
+    /// `n x n`, column-major, leading dimension `n`: a copy of the caller's
+    /// matrix, of which only the lower triangle is ever read.
     pub(crate) h: Vec<f64>,
     /// Row sums of `|H|`.
     habs: Vec<f64>,
@@ -119,8 +108,8 @@ impl Core {
 
     // ---------------------------------------------------------------- data
 
-    /// Copies and checks the lower triangle of `H` (the caller's strict
-    /// upper triangle is never read) and mirrors it. The factor is kept when
+    /// Copies `H` and checks its lower triangle (the caller's strict upper
+    /// triangle is copied with it but never read). The factor is kept when
     /// the lower triangle is bit-identical to the stored one: comparing is
     /// far cheaper than factoring.
     pub(crate) fn load_h(&mut self, h: &[f64], n: usize) -> Result<(), QpError> {
@@ -132,16 +121,12 @@ impl Core {
             return Ok(());
         }
         self.factor_valid = false;
-        linalg::copy_lower_symmetric(h, &mut self.h, n);
         // Row sums of |H| for the tolerances; a NaN or inf makes one of them
         // non-finite, and the first such entry of the caller's lower triangle
         // is reported.
-        let mut all_finite = true;
-        for (i, ha) in self.habs[..n].iter_mut().enumerate() {
-            *ha = abs_sum(&self.h[i * n..i * n + n]);
-            all_finite &= ha.is_finite();
-        }
-        if !all_finite {
+        self.h[..n * n].copy_from_slice(h);
+        linalg::symv_lower::<true>(&self.h, n, &[], &[], &mut self.habs);
+        if !self.habs[..n].iter().all(|v| v.is_finite()) {
             for j in 0..n {
                 let src = &h[j * n + j..j * n + n];
                 if let Some(i) = src.iter().position(|v| !v.is_finite()) {
@@ -223,31 +208,32 @@ impl Core {
     /// Makes `state` consistent with the bounds and puts `x` on the bounds of
     /// active variables and inside them elsewhere.
     fn normalize(&mut self) {
-        for i in 0..self.n {
-            let (l, u) = (self.lo[i], self.hi[i]);
-            let st = &mut self.state[i];
-            if l == u {
-                *st = BoundState::Fixed;
-            } else if *st == BoundState::Fixed {
-                *st = if l.is_finite() {
-                    BoundState::Lower
-                } else if u.is_finite() {
-                    BoundState::Upper
-                } else {
-                    BoundState::Free
-                };
-            }
-            if *st == BoundState::Lower && !l.is_finite()
-                || *st == BoundState::Upper && !u.is_finite()
-            {
-                *st = BoundState::Free;
-            }
-            self.x[i] = match *st {
+        let n = self.n;
+        let vars =
+            self.state[..n].iter_mut().zip(&mut self.x[..n]).zip(&self.lo[..n]).zip(&self.hi[..n]);
+        for (((st, x), &l), &u) in vars {
+            *st = match *st {
+                _ if l == u => BoundState::Fixed,
+                BoundState::Fixed if l.is_finite() => BoundState::Lower,
+                BoundState::Fixed if u.is_finite() => BoundState::Upper,
+                BoundState::Lower if l.is_finite() => BoundState::Lower,
+                BoundState::Upper if u.is_finite() => BoundState::Upper,
+                _ => BoundState::Free,
+            };
+            *x = match *st {
                 BoundState::Lower | BoundState::Fixed => l,
                 BoundState::Upper => u,
                 BoundState::Free => {
-                    let v = self.x[i];
-                    if v.is_finite() { v.clamp(l, u) } else { 0.0f64.clamp(l, u) }
+                    let v = if x.is_finite() { *x } else { 0.0 };
+                    // Not f64::clamp: it pays for NaN rules that cannot
+                    // apply here.
+                    if v < l {
+                        l
+                    } else if v > u {
+                        u
+                    } else {
+                        v
+                    }
                 }
             };
         }
@@ -331,7 +317,7 @@ impl Core {
     /// equality residual `r = b - A x`.
     fn refresh(&mut self) {
         let (n, p) = (self.n, self.p);
-        linalg::gradient_rows(&self.h, n, &self.x, &self.d, &mut self.g, 0..n);
+        linalg::symv_lower::<false>(&self.h, n, &self.x, &self.d, &mut self.g);
         self.res[..n].copy_from_slice(&self.g[..n]);
         self.scales();
         if p > 0 {
@@ -365,21 +351,10 @@ impl Core {
     /// hence the rounding error of `g_i`, at O(n) instead of O(n^2).
     fn scales(&mut self) {
         let n = self.n;
-        let xmax = self.x[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let xmax = self.x[..n].iter().fold(0.0f64, |m, v| max_num(m, v.abs()));
         for ((s, ha), d) in self.s[..n].iter_mut().zip(&self.habs[..n]).zip(&self.d[..n]) {
             *s = ha * xmax + d.abs();
         }
-    }
-
-    /// Exact `res_F = g_F` for the free variables only (box QPs): all a
-    /// step needs. The bound part is computed once a minimiser is reached.
-    fn refresh_free(&mut self) {
-        debug_assert_eq!(self.p, 0);
-        let n = self.n;
-        let rows = self.factor.order().iter().copied();
-        linalg::gradient_rows(&self.h, n, &self.x, &self.d, &mut self.res, rows);
-        self.scales();
-        self.fresh = false;
     }
 
     fn is_stationary(&self) -> bool {
@@ -525,20 +500,10 @@ impl Core {
         budget: usize,
     ) -> Result<Status, QpError> {
         self.lock_gen = self.lock_gen.wrapping_add(1);
-        // With a warm start the first step needs only g_F; the full gradient
-        // (and the pricing of the bounds) waits for the subspace minimiser,
-        // unless the start already is one.
+        // One pass over the lower triangle gives the whole gradient, so the
+        // first step already starts from the exact one.
         let mut exact = true;
-        if self.p == 0 {
-            self.refresh_free();
-            if self.is_stationary() {
-                self.refresh();
-            } else {
-                exact = false;
-            }
-        } else {
-            self.refresh();
-        }
+        self.refresh();
         let mut refines = 0usize;
         loop {
             if exact && (refines > self.settings.max_refine || self.is_stationary()) {
@@ -686,12 +651,23 @@ impl Core {
         }
         let mut kkt = Kkt::default();
         let mut obj = 0.0;
-        for i in 0..n {
-            let (xi, l, u) = (self.x[i], self.lo[i], self.hi[i]);
-            let z = if self.state[i].is_active() { self.res[i] } else { 0.0 };
-            self.sol.z[i] = z;
-            kkt.stationarity = kkt.stationarity.max((self.res[i] - z).abs());
-            kkt.feasibility = kkt.feasibility.max(l - xi).max(xi - u);
+        let rows = self.x[..n]
+            .iter()
+            .zip(&self.lo[..n])
+            .zip(&self.hi[..n])
+            .zip(&self.state[..n])
+            .zip(&self.res[..n])
+            .zip(&self.g[..n])
+            .zip(&self.d[..n])
+            .zip(&mut self.sol.z[..n]);
+        for (((((((&xi, &l), &u), &st), &res), &g), &d), z_out) in rows {
+            let z = if st.is_active() { res } else { 0.0 };
+            *z_out = z;
+            kkt.stationarity = max_num(kkt.stationarity, (res - z).abs());
+            kkt.feasibility = max_num(max_num(kkt.feasibility, l - xi), xi - u);
+            // Distance to the bound the multiplier's sign points at; an
+            // infinite one (a multiplier on a missing bound) reads as NaN
+            // or inf and is reported as inf.
             let comp = if z > 0.0 {
                 z * (xi - l)
             } else if z < 0.0 {
@@ -700,14 +676,14 @@ impl Core {
                 0.0
             };
             kkt.complementarity =
-                kkt.complementarity.max(if comp.is_nan() { f64::INFINITY } else { comp });
-            let wrong = match self.state[i] {
-                BoundState::Lower => (-z).max(0.0),
-                BoundState::Upper => z.max(0.0),
+                max_num(kkt.complementarity, if comp.is_nan() { f64::INFINITY } else { comp });
+            let wrong = match st {
+                BoundState::Lower => -z,
+                BoundState::Upper => z,
                 _ => 0.0,
             };
-            kkt.dual_sign = kkt.dual_sign.max(wrong);
-            obj += 0.5 * xi * (self.g[i] + self.d[i]);
+            kkt.dual_sign = max_num(kkt.dual_sign, wrong);
+            obj += 0.5 * xi * (g + d);
         }
         for k in 0..p {
             kkt.feasibility = kkt.feasibility.max(self.r[k].abs());

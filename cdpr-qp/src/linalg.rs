@@ -5,15 +5,22 @@
 //! LAPACK and nalgebra. Every inner loop runs down a contiguous column so the
 //! compiler can vectorise it; nothing here allocates.
 
+use wide::f64x2;
+
 use crate::QpError;
 
 /// Marker for "not in the factor".
 pub(crate) const NONE: usize = usize::MAX;
 
-/// Square root that works without `std` (`libm` compiles to `sqrtsd`).
+/// Square root that works without `std`, through the `sqrtpd` intrinsic.
+///
+/// Not `libm::sqrt`: on x86 that is a legacy-SSE `sqrtsd` in inline
+/// assembly, which the compiler can neither schedule nor encode as VEX, and
+/// in a build with AVX enabled every call then pays an SSE/AVX transition
+/// (measured: the whole solve ran 2-3 times slower).
 #[inline(always)]
 pub(crate) fn sqrt(x: f64) -> f64 {
-    libm::sqrt(x)
+    f64x2::splat(x).sqrt().to_array()[0]
 }
 
 /// Smallest admissible Cholesky pivot relative to the original diagonal.
@@ -50,6 +57,12 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize, ld: usize) -> Result<(), QpErr
 }
 
 /// [`cholesky_in_place`] reporting pivot failures through `index_of(column)`.
+///
+/// Left-looking, two target columns at a time, their rows in blocks of
+/// four: a block of both columns stays in registers while every finished
+/// column streams past it once, so each loaded pair of `L` feeds four
+/// packed multiply-adds. The finished columns are walked by offset (no
+/// per-column slicing, no division for a chunk count).
 pub(crate) fn cholesky_mapped(
     a: &mut [f64],
     n: usize,
@@ -59,43 +72,43 @@ pub(crate) fn cholesky_mapped(
     assert!(ld >= n && a.len() >= ld * n.saturating_sub(1) + n);
     let mut j = 0;
     while j < n {
-        if j + 1 < n {
-            // Two target columns at once: each source column is loaded once
-            // for both, and there are half as many short loops.
-            let (head, tail) = a.split_at_mut((j + 1) * ld);
-            let col_b = &mut tail[j + 1..n];
-            let (src, rest) = head.split_at_mut(j * ld);
-            let col_a = &mut rest[j..n];
-            let (diag_a, diag_b) = (col_a[0], col_b[0]);
-            let mut k = 0;
-            while k + 4 <= j {
-                let c0 = &src[k * ld + j..k * ld + n];
-                let c1 = &src[(k + 1) * ld + j..(k + 1) * ld + n];
-                let c2 = &src[(k + 2) * ld + j..(k + 2) * ld + n];
-                let c3 = &src[(k + 3) * ld + j..(k + 3) * ld + n];
-                let (a0, a1, a2, a3) = (c0[0], c1[0], c2[0], c3[0]);
-                let (b0, b1, b2, b3) = (c0[1], c1[1], c2[1], c3[1]);
-                col_a[0] -= a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3;
-                let rows = col_a[1..].iter_mut().zip(col_b.iter_mut());
-                for (((((ta, tb), x0), x1), x2), x3) in
-                    rows.zip(&c0[1..]).zip(&c1[1..]).zip(&c2[1..]).zip(&c3[1..])
-                {
-                    *ta -= a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3;
-                    *tb -= b0 * x0 + b1 * x1 + b2 * x2 + b3 * x3;
-                }
-                k += 4;
+        let (done, rest) = a.split_at_mut(j * ld);
+        let m = n - j;
+        if m >= 2 {
+            let (col_a, col_b) = rest.split_at_mut(ld);
+            let (col_a, col_b) = (&mut col_a[j..n], &mut col_b[j..n]);
+            let (diag_a, diag_b) = (col_a[0], col_b[1]);
+            // Row j of column j + 1 is in the strict upper triangle: the
+            // blocks update it along with the rest and it is put back.
+            let upper = col_b[0];
+            let mut r = 0;
+            while r + 8 <= m {
+                update_block::<4>(done, ld, j, m, r, col_a, col_b);
+                r += 8;
             }
-            while k < j {
-                let c0 = &src[k * ld + j..k * ld + n];
-                let (a0, b0) = (c0[0], c0[1]);
-                col_a[0] -= a0 * a0;
-                for ((ta, tb), x0) in col_a[1..].iter_mut().zip(col_b.iter_mut()).zip(&c0[1..]) {
-                    *ta -= a0 * x0;
-                    *tb -= b0 * x0;
-                }
-                k += 1;
+            if r + 4 <= m {
+                update_block::<2>(done, ld, j, m, r, col_a, col_b);
+                r += 4;
             }
+            if r + 2 <= m {
+                update_block::<1>(done, ld, j, m, r, col_a, col_b);
+                r += 2;
+            }
+            if r < m {
+                let (mut ta, mut tb) = (col_a[r], col_b[r]);
+                let mut off = j;
+                for _ in 0..j {
+                    let ck = &done[off..off + m];
+                    ta -= ck[0] * ck[r];
+                    tb -= ck[1] * ck[r];
+                    off += ld;
+                }
+                col_a[r] = ta;
+                col_b[r] = tb;
+            }
+            col_b[0] = upper;
             finish_column(col_a, n, diag_a, || index_of(j))?;
+            let col_b = &mut col_b[1..];
             let lba = col_a[1];
             for (tb, x) in col_b.iter_mut().zip(&col_a[1..]) {
                 *tb -= lba * x;
@@ -103,21 +116,59 @@ pub(crate) fn cholesky_mapped(
             finish_column(col_b, n, diag_b, || index_of(j + 1))?;
             j += 2;
         } else {
-            let (head, tail) = a.split_at_mut(j * ld);
-            let col = &mut tail[j..n];
+            let col = &mut rest[j..n];
             let diag = col[0];
-            for k in 0..j {
-                let c0 = &head[k * ld + j..k * ld + n];
-                let l0 = c0[0];
-                for (t, x0) in col.iter_mut().zip(c0) {
-                    *t -= l0 * x0;
-                }
+            let mut off = j;
+            for _ in 0..j {
+                let l0 = done[off];
+                col[0] -= l0 * l0;
+                off += ld;
             }
             finish_column(col, n, diag, || index_of(j))?;
             j += 1;
         }
     }
     Ok(())
+}
+
+/// Rows `r .. r + 2P` (relative to row `j`) of target columns `j`
+/// (`col_a`) and `j + 1` (`col_b`), both sliced from row `j`, minus their
+/// products with the `j` finished columns of `done`. The `2P`-row block of
+/// both columns stays in `2P` registers while the finished columns stream
+/// past; each broadcast feeds `P` packed multiply-adds.
+#[inline(always)]
+fn update_block<const P: usize>(
+    done: &[f64],
+    ld: usize,
+    j: usize,
+    m: usize,
+    r: usize,
+    col_a: &mut [f64],
+    col_b: &mut [f64],
+) {
+    let (rows_a, rows_b) = (&mut col_a[r..r + 2 * P], &mut col_b[r..r + 2 * P]);
+    let mut ta = [f64x2::ZERO; P];
+    let mut tb = [f64x2::ZERO; P];
+    for q in 0..P {
+        ta[q] = pair(&rows_a[2 * q..]);
+        tb[q] = pair(&rows_b[2 * q..]);
+    }
+    let mut off = j;
+    for _ in 0..j {
+        let ck = &done[off..off + m];
+        let (la, lb) = (f64x2::splat(ck[0]), f64x2::splat(ck[1]));
+        let v = &ck[r..r + 2 * P];
+        for q in 0..P {
+            let vq = pair(&v[2 * q..]);
+            ta[q] -= la * vq;
+            tb[q] -= lb * vq;
+        }
+        off += ld;
+    }
+    for q in 0..P {
+        rows_a[2 * q..2 * q + 2].copy_from_slice(&ta[q].to_array());
+        rows_b[2 * q..2 * q + 2].copy_from_slice(&tb[q].to_array());
+    }
 }
 
 /// Checks the pivot `col[0]` of an updated column and scales it into `L`.
@@ -190,127 +241,114 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     t
 }
 
-/// `y_i = d_i + H_i. x` for every `i` in `rows`, where `H` is stored as a
-/// *full* symmetric matrix (column-major, leading dimension `n`), so row `i`
-/// is the contiguous column `i`.
+/// Two consecutive elements as one SSE2 register.
+#[inline(always)]
+fn pair(s: &[f64]) -> f64x2 {
+    f64x2::new([s[0], s[1]])
+}
+
+/// `y = d + H x`, or with `ABS` the row sums `y = |H| 1` (`x` and `d` are
+/// then not read), for a symmetric `H` of which only the lower triangle of
+/// the column-major `n x n` `h` is read.
 ///
-/// Rows are taken four at a time: each chunk of `x` is loaded once for four
-/// columns, and every column has four independent partial sums, which keeps
-/// the adds off one dependency chain at small `n`.
-#[inline]
-pub(crate) fn gradient_rows(
+/// One pass down the lower triangle, four columns at a time: each pair of
+/// rows below the diagonal block is loaded once and feeds both the dot
+/// products of the four columns (rows `j..j + 4` of the result, by symmetry)
+/// and the update of its own two rows. Rows are the lanes of explicit SSE2
+/// pairs (the auto-vectoriser would pair columns and pay for transposes),
+/// and the zipped chunks carry no bounds checks.
+pub(crate) fn symv_lower<const ABS: bool>(
     h: &[f64],
     n: usize,
     x: &[f64],
     d: &[f64],
     y: &mut [f64],
-    rows: impl Iterator<Item = usize>,
 ) {
-    let x = &x[..n];
-    let col = |i: usize| &h[i * n..i * n + n];
-    let mut rows = rows.peekable();
-    while rows.peek().is_some() {
-        let mut idx = [0usize; 4];
-        let mut m = 0;
-        while m < 4 {
-            match rows.next() {
-                Some(i) => {
-                    idx[m] = i;
-                    m += 1;
+    let (h, y) = (&h[..n * n], &mut y[..n]);
+    if ABS {
+        y.fill(0.0);
+    } else {
+        y.copy_from_slice(&d[..n]);
+    }
+    let m = |v: f64| if ABS { v.abs() } else { v };
+    let xs = |i: usize| if ABS { 1.0 } else { x[i] };
+    let mut j = 0;
+    while j + 4 <= n {
+        let col = |c: usize| &h[(j + c) * n..(j + c) * n + n];
+        let (c0, c1, c2, c3) = (col(0), col(1), col(2), col(3));
+        let b = [xs(j), xs(j + 1), xs(j + 2), xs(j + 3)].map(f64x2::splat);
+        let x_top = [xs(j), xs(j + 1)];
+        let x_bot = [xs(j + 2), xs(j + 3)];
+        // The 4 x 4 diagonal block [[A, B^T], [B, C]]: A and C are 2 x 2
+        // symmetric (three stored elements each), B is the full 2 x 2
+        // block below A, one SSE2 pair per column.
+        let sym2 = |cl: &[f64], cr: &[f64], at: usize, xv: [f64; 2]| {
+            let (a00, a10, a11) = (m(cl[at]), m(cl[at + 1]), m(cr[at + 1]));
+            [a00 * xv[0] + a10 * xv[1], a10 * xv[0] + a11 * xv[1]]
+        };
+        let top = sym2(c0, c1, j, x_top);
+        let bot = sym2(c2, c3, j + 2, x_bot);
+        let mv = |v: f64x2| if ABS { v.abs() } else { v };
+        let (q0, q1) = (mv(pair(&c0[j + 2..])), mv(pair(&c1[j + 2..])));
+        let xb = if ABS { f64x2::splat(1.0) } else { f64x2::new(x_bot) };
+        let mut acc = [q0 * xb, q1 * xb, f64x2::ZERO, f64x2::ZERO];
+        let bx = (q0 * b[0] + q1 * b[1]).to_array();
+        let mut own = [top[0], top[1], bot[0] + bx[0], bot[1] + bx[1]];
+        let below = j + 4;
+        let (head, tail) = y.split_at_mut(below);
+        // Every slice below has length `len`, so the indexed loop needs no
+        // bounds checks and no chunk iterators to set up.
+        let len = n - below;
+        let (c0, c1, c2, c3) = (&c0[below..], &c1[below..], &c2[below..], &c3[below..]);
+        let x_rows = if ABS { c0 } else { &x[below..n] };
+        let tail = &mut tail[..len];
+        let mut i = 0;
+        while i + 2 <= len {
+            let p = [
+                mv(pair(&c0[i..i + 2])),
+                mv(pair(&c1[i..i + 2])),
+                mv(pair(&c2[i..i + 2])),
+                mv(pair(&c3[i..i + 2])),
+            ];
+            let yv = &mut tail[i..i + 2];
+            let mut t = pair(yv);
+            if ABS {
+                for c in 0..4 {
+                    acc[c] += p[c];
                 }
-                None => break,
-            }
-        }
-        if m < 4 {
-            for &i in &idx[..m] {
-                y[i] = d[i] + dot(col(i), x);
-            }
-            break;
-        }
-        let [v0, v1, v2, v3] = dot4([col(idx[0]), col(idx[1]), col(idx[2]), col(idx[3])], x);
-        y[idx[0]] = d[idx[0]] + v0;
-        y[idx[1]] = d[idx[1]] + v1;
-        y[idx[2]] = d[idx[2]] + v2;
-        y[idx[3]] = d[idx[3]] + v3;
-    }
-}
-
-/// Four dot products against the same `x` (all slices of length `x.len()`).
-#[inline(always)]
-fn dot4(c: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
-    let n = x.len();
-    let (c0, c1, c2, c3) = (&c[0][..n], &c[1][..n], &c[2][..n], &c[3][..n]);
-    let mut s = [[0.0f64; 4]; 4];
-    let mut cx = x.chunks_exact(4);
-    let mut k0 = c0.chunks_exact(4);
-    let mut k1 = c1.chunks_exact(4);
-    let mut k2 = c2.chunks_exact(4);
-    let mut k3 = c3.chunks_exact(4);
-    for ((((xv, a0), a1), a2), a3) in (&mut cx).zip(&mut k0).zip(&mut k1).zip(&mut k2).zip(&mut k3)
-    {
-        for l in 0..4 {
-            s[0][l] += a0[l] * xv[l];
-            s[1][l] += a1[l] * xv[l];
-            s[2][l] += a2[l] * xv[l];
-            s[3][l] += a3[l] * xv[l];
-        }
-    }
-    let mut out = [0.0; 4];
-    let rems = [k0.remainder(), k1.remainder(), k2.remainder(), k3.remainder()];
-    for (c, o) in out.iter_mut().enumerate() {
-        let t = &s[c];
-        let mut v = (t[0] + t[2]) + (t[1] + t[3]);
-        for (a, b) in rems[c].iter().zip(cx.remainder()) {
-            v += a * b;
-        }
-        *o = v;
-    }
-    out
-}
-
-/// Copies the lower triangle of the `n x n` column-major `src` into `dst`
-/// and onto its upper triangle (the strict upper triangle of `src` is never
-/// read). One pass in 4 x 4 tiles, so every read and write is a short
-/// contiguous run: no strided scalar access and no `memcpy` call per column.
-pub(crate) fn copy_lower_symmetric(src: &[f64], dst: &mut [f64], n: usize) {
-    let (src, dst) = (&src[..n * n], &mut dst[..n * n]);
-    let nb = n / 4 * 4;
-    let mut pair = |j: usize, i: usize| {
-        let v = src[j * n + i];
-        dst[j * n + i] = v;
-        dst[i * n + j] = v;
-    };
-    for jb in (0..nb).step_by(4) {
-        for j in jb..jb + 4 {
-            for i in j..jb + 4 {
-                pair(j, i);
-            }
-        }
-        for j in jb..jb + 4 {
-            for i in nb..n {
-                pair(j, i);
-            }
-        }
-    }
-    for j in nb..n {
-        for i in j..n {
-            pair(j, i);
-        }
-    }
-    for jb in (0..nb).step_by(4) {
-        for ib in (jb + 4..nb).step_by(4) {
-            // t[c][r] = H[ib + r, jb + c]
-            let mut t = [[0.0f64; 4]; 4];
-            for (c, tc) in t.iter_mut().enumerate() {
-                let at = (jb + c) * n + ib;
-                tc.copy_from_slice(&src[at..at + 4]);
-                dst[at..at + 4].copy_from_slice(tc);
-            }
-            for r in 0..4 {
-                let at = (ib + r) * n + jb;
-                for (c, v) in dst[at..at + 4].iter_mut().enumerate() {
-                    *v = t[c][r];
+                t += (p[0] + p[1]) + (p[2] + p[3]);
+            } else {
+                let xv = pair(&x_rows[i..i + 2]);
+                for c in 0..4 {
+                    acc[c] += p[c] * xv;
+                    t += p[c] * b[c];
                 }
+            }
+            yv.copy_from_slice(&t.to_array());
+            i += 2;
+        }
+        let (c0, c1, c2, c3) = (col(0), col(1), col(2), col(3));
+        if (n - below) % 2 == 1 {
+            let i = n - 1;
+            for (c, cc) in [c0, c1, c2, c3].into_iter().enumerate() {
+                let v = m(cc[i]);
+                own[c] += v * xs(i);
+                tail[i - below] += v * xs(j + c);
+            }
+        }
+        for c in 0..4 {
+            let [a0, a1] = acc[c].to_array();
+            head[j + c] += own[c] + (a0 + a1);
+        }
+        j += 4;
+    }
+    // The last n mod 4 columns: a triangle of at most six elements.
+    for c in j..n {
+        for r in c..n {
+            let v = m(h[c * n + r]);
+            y[r] += v * xs(c);
+            if r != c {
+                y[c] += v * xs(r);
             }
         }
     }
@@ -325,15 +363,32 @@ pub(crate) fn sym(h: &[f64], n: usize, i: usize, j: usize) -> f64 {
 /// [`solve_lower_in_place`] multiplying by `dinv[k] = 1 / l_kk`.
 #[inline]
 fn forward_dinv(l: &[f64], dinv: &[f64], f: usize, ld: usize, v: &mut [f64]) {
-    let v = &mut v[..f];
-    let dinv = &dinv[..f];
-    for k in 0..f {
-        let col = &l[k * ld + k + 1..k * ld + f];
-        let wk = v[k] * dinv[k];
-        v[k] = wk;
-        for (t, lk) in v[k + 1..].iter_mut().zip(col) {
-            *t -= wk * lk;
+    // Two columns at a time: their two unknowns come from the 2 x 2
+    // diagonal block, then one pass updates the rest of `v` with both, each
+    // loaded pair of `v` taking four multiply-adds.
+    let (v, dinv) = (&mut v[..f], &dinv[..f]);
+    let mut k = 0;
+    while k + 2 <= f {
+        let (c0, c1) = (&l[k * ld..k * ld + f], &l[(k + 1) * ld..(k + 1) * ld + f]);
+        let w0 = v[k] * dinv[k];
+        let w1 = (v[k + 1] - w0 * c0[k + 1]) * dinv[k + 1];
+        v[k] = w0;
+        v[k + 1] = w1;
+        let below = k + 2;
+        let (b0, b1) = (f64x2::splat(w0), f64x2::splat(w1));
+        let mut rows = v[below..].chunks_exact_mut(2);
+        let mut p0 = c0[below..].chunks_exact(2);
+        let mut p1 = c1[below..].chunks_exact(2);
+        for ((t, a), b) in (&mut rows).zip(&mut p0).zip(&mut p1) {
+            t.copy_from_slice(&(pair(t) - b0 * pair(a) - b1 * pair(b)).to_array());
         }
+        if let ([t], [a], [b]) = (rows.into_remainder(), p0.remainder(), p1.remainder()) {
+            *t -= w0 * a + w1 * b;
+        }
+        k += 2;
+    }
+    if k < f {
+        v[k] *= dinv[k];
     }
 }
 
@@ -519,13 +574,38 @@ impl Factor {
     /// `L^T z = w` in place with the stored reciprocal diagonal.
     #[inline]
     fn backward(&self, w: &mut [f64]) {
+        // Two rows at a time, bottom up: the dot products of columns k - 1
+        // and k with the finished part of `w` share its loads, then the
+        // 2 x 2 diagonal block gives the two unknowns.
         let (f, ld) = (self.dim, self.cap);
-        let w = &mut w[..f];
-        let dinv = &self.dinv[..f];
-        for k in (0..f).rev() {
-            let col = &self.l[k * ld + k + 1..k * ld + f];
-            let s = dot(col, &w[k + 1..]);
-            w[k] = (w[k] - s) * dinv[k];
+        let (w, dinv, l) = (&mut w[..f], &self.dinv[..f], &self.l);
+        let mut k = f;
+        if k % 2 == 1 {
+            k -= 1;
+            w[k] *= dinv[k];
+        }
+        while k >= 2 {
+            let (hi, lo) = (k - 1, k - 2);
+            let (c0, c1) = (&l[lo * ld..lo * ld + f], &l[hi * ld..hi * ld + f]);
+            let (mut s0, mut s1) = (f64x2::ZERO, f64x2::ZERO);
+            let mut done = w[k..].chunks_exact(2);
+            let mut p0 = c0[k..].chunks_exact(2);
+            let mut p1 = c1[k..].chunks_exact(2);
+            for ((t, a), b) in (&mut done).zip(&mut p0).zip(&mut p1) {
+                let t = pair(t);
+                s0 += pair(a) * t;
+                s1 += pair(b) * t;
+            }
+            let ([a0, a1], [b0, b1]) = (s0.to_array(), s1.to_array());
+            let (mut d0, mut d1) = (a0 + a1, b0 + b1);
+            if let ([t], [a], [b]) = (done.remainder(), p0.remainder(), p1.remainder()) {
+                d0 += a * t;
+                d1 += b * t;
+            }
+            let w_hi = (w[hi] - d1) * dinv[hi];
+            w[hi] = w_hi;
+            w[lo] = (w[lo] - d0 - c0[hi] * w_hi) * dinv[lo];
+            k -= 2;
         }
     }
 
@@ -665,35 +745,27 @@ mod tests {
     }
 
     #[test]
-    fn mirror_and_gradient_match_naive() {
-        for n in 1..=13 {
-            let full = spd(n, n as u64);
+    fn symmetric_product_matches_naive() {
+        for n in (1..=14).chain([23, 24, 25]) {
+            let full = spd(n, 7 * n as u64);
             // Lower triangle only; the strict upper one holds garbage.
-            let mut src = full.clone();
+            let mut h = full.clone();
             for j in 0..n {
                 for i in 0..j {
-                    src[j * n + i] = f64::NAN;
+                    h[j * n + i] = f64::NAN;
                 }
             }
-            let mut h = alloc::vec![f64::NAN; n * n];
-            copy_lower_symmetric(&src, &mut h, n);
-            assert_eq!(h, full, "n = {n}");
-            let x: Vec<f64> = (0..n).map(|i| 1.0 + 0.25 * i as f64).collect();
+            let x: Vec<f64> = (0..n).map(|i| 1.0 - 0.25 * i as f64).collect();
             let d: Vec<f64> = (0..n).map(|i| -(i as f64)).collect();
-            // Every subset pattern of rows: all, even, a single one.
-            let subsets: [Vec<usize>; 3] =
-                [(0..n).collect(), (0..n).step_by(2).collect(), alloc::vec![n - 1]];
-            for rows in subsets {
-                let mut y = alloc::vec![f64::NAN; n];
-                gradient_rows(&h, n, &x, &d, &mut y, rows.iter().copied());
-                for i in 0..n {
-                    if rows.contains(&i) {
-                        let want: f64 = d[i] + (0..n).map(|j| full[j * n + i] * x[j]).sum::<f64>();
-                        assert!((y[i] - want).abs() <= 1e-12 * (1.0 + want.abs()), "n {n} i {i}");
-                    } else {
-                        assert!(y[i].is_nan(), "row {i} written");
-                    }
-                }
+            let (mut y, mut ya) = (alloc::vec![f64::NAN; n], alloc::vec![f64::NAN; n]);
+            symv_lower::<false>(&h, n, &x, &d, &mut y);
+            symv_lower::<true>(&h, n, &[], &[], &mut ya);
+            for i in 0..n {
+                let row = |j: usize| full[j * n + i];
+                let want: f64 = d[i] + (0..n).map(|j| row(j) * x[j]).sum::<f64>();
+                let want_abs: f64 = (0..n).map(|j| row(j).abs()).sum();
+                assert!((y[i] - want).abs() <= 1e-12 * (1.0 + want.abs()), "n {n} i {i}");
+                assert!((ya[i] - want_abs).abs() <= 1e-13 * want_abs, "n {n} i {i}");
             }
         }
     }

@@ -12,6 +12,11 @@ pub(crate) fn len(field: &'static str, got: usize, expected: usize) -> Result<()
 }
 
 pub(crate) fn finite(field: &'static str, v: &[f64]) -> Result<(), QpError> {
+    // A branch-free pass the compiler vectorises; the search for the
+    // culprit runs only when there is one.
+    if v.iter().fold(true, |ok, x| ok & x.is_finite()) {
+        return Ok(());
+    }
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(QpError::NonFinite { field, index, value: v[index], bound: false }),
         None => Ok(()),
@@ -21,6 +26,15 @@ pub(crate) fn finite(field: &'static str, v: &[f64]) -> Result<(), QpError> {
 /// `lo` may hold `-inf`, `hi` may hold `+inf`; NaN, `lo = +inf`, `hi = -inf`
 /// and `lo > hi` are rejected.
 pub(crate) fn bounds(lo: &[f64], hi: &[f64]) -> Result<(), QpError> {
+    // `l <= h` is false for a NaN on either side, so one branch-free pass
+    // covers every case; the search for the culprit runs only on failure.
+    let good = lo
+        .iter()
+        .zip(hi)
+        .fold(true, |ok, (&l, &h)| ok & (l <= h) & (l != f64::INFINITY) & (h != f64::NEG_INFINITY));
+    if good {
+        return Ok(());
+    }
     for (i, (&l, &h)) in lo.iter().zip(hi).enumerate() {
         if l.is_nan() || l == f64::INFINITY {
             return Err(QpError::NonFinite { field: "lo", index: i, value: l, bound: true });
