@@ -410,7 +410,7 @@ impl Core {
             self.y[c] = self.r[c] + dot(mc, &self.u[..f]);
         }
         if let Err(QpError::NotPositiveDefinite { index, .. }) =
-            linalg::cholesky_mapped(&mut self.schur, p, ldp, |k| k)
+            linalg::cholesky_mapped(&mut self.schur, p, ldp, |k| k, None)
         {
             return Err(QpError::RankDeficient { row: index });
         }

@@ -53,7 +53,7 @@ fn pivot_floor(n: usize, diag: f64) -> f64 {
 /// assert!((a[3] - 2f64.sqrt()).abs() < 1e-15);
 /// ```
 pub fn cholesky_in_place(a: &mut [f64], n: usize, ld: usize) -> Result<(), QpError> {
-    cholesky_mapped(a, n, ld, |j| j)
+    cholesky_mapped(a, n, ld, |j| j, None)
 }
 
 /// [`cholesky_in_place`] reporting pivot failures through `index_of(column)`.
@@ -68,8 +68,15 @@ pub(crate) fn cholesky_mapped(
     n: usize,
     ld: usize,
     index_of: impl Fn(usize) -> usize,
+    mut dinv: Option<&mut [f64]>,
 ) -> Result<(), QpError> {
     assert!(ld >= n && a.len() >= ld * n.saturating_sub(1) + n);
+    // Each column's 1 / l_jj falls out of its scaling; keep it if asked.
+    let mut keep = |j: usize, inv: f64| {
+        if let Some(d) = dinv.as_deref_mut() {
+            d[j] = inv;
+        }
+    };
     let mut j = 0;
     while j < n {
         let (done, rest) = a.split_at_mut(j * ld);
@@ -107,13 +114,13 @@ pub(crate) fn cholesky_mapped(
                 col_b[r] = tb;
             }
             col_b[0] = upper;
-            finish_column(col_a, n, diag_a, || index_of(j))?;
+            keep(j, finish_column(col_a, n, diag_a, || index_of(j))?);
             let col_b = &mut col_b[1..];
             let lba = col_a[1];
             for (tb, x) in col_b.iter_mut().zip(&col_a[1..]) {
                 *tb -= lba * x;
             }
-            finish_column(col_b, n, diag_b, || index_of(j + 1))?;
+            keep(j + 1, finish_column(col_b, n, diag_b, || index_of(j + 1))?);
             j += 2;
         } else {
             let col = &mut rest[j..n];
@@ -124,7 +131,7 @@ pub(crate) fn cholesky_mapped(
                 col[0] -= l0 * l0;
                 off += ld;
             }
-            finish_column(col, n, diag, || index_of(j))?;
+            keep(j, finish_column(col, n, diag, || index_of(j))?);
             j += 1;
         }
     }
@@ -171,14 +178,15 @@ fn update_block<const P: usize>(
     }
 }
 
-/// Checks the pivot `col[0]` of an updated column and scales it into `L`.
+/// Checks the pivot `col[0]` of an updated column, scales it into `L` and
+/// returns `1 / l_jj`.
 #[inline(always)]
 fn finish_column(
     col: &mut [f64],
     n: usize,
     diag: f64,
     index: impl Fn() -> usize,
-) -> Result<(), QpError> {
+) -> Result<f64, QpError> {
     let pivot = col[0];
     if pivot.is_nan() || pivot <= pivot_floor(n, diag) || !pivot.is_finite() {
         return Err(QpError::NotPositiveDefinite { index: index(), pivot });
@@ -189,10 +197,15 @@ fn finish_column(
     let r = sqrt(pivot);
     let inv = r * (1.0 / pivot);
     col[0] = r;
-    for t in &mut col[1..] {
+    let scale = f64x2::splat(inv);
+    let mut pairs = col[1..].chunks_exact_mut(2);
+    for t in &mut pairs {
+        t.copy_from_slice(&(pair(t) * scale).to_array());
+    }
+    for t in pairs.into_remainder() {
         *t *= inv;
     }
-    Ok(())
+    Ok(inv)
 }
 
 /// Solves `L w = v` in place (`v` becomes `w`), `L` lower triangular `n x n`.
@@ -439,15 +452,11 @@ impl Factor {
         &self.order[..self.dim]
     }
 
-    /// Forgets the factor (all variables out) for a problem of size `n`.
-    pub(crate) fn clear(&mut self, n: usize) {
-        for &i in &self.order[..self.dim] {
-            self.pos[i] = NONE;
-        }
+    /// Forgets the factor (all variables out). The whole capacity is reset,
+    /// so no stale position survives a change of problem size.
+    pub(crate) fn clear(&mut self) {
         self.dim = 0;
-        for p in &mut self.pos[..n] {
-            *p = NONE;
-        }
+        self.pos.fill(NONE);
     }
 
     /// Factors `H_FF` from scratch for the free variables `free` (in order).
@@ -458,7 +467,7 @@ impl Factor {
         n: usize,
         free: impl Iterator<Item = usize>,
     ) -> Result<(), QpError> {
-        self.clear(n);
+        self.clear();
         for i in free {
             self.pos[i] = self.dim;
             self.order[self.dim] = i;
@@ -474,11 +483,9 @@ impl Factor {
             }
         }
         let order = &self.order;
-        let res = cholesky_mapped(&mut self.l, f, ld, |k| order[k]);
+        let res = cholesky_mapped(&mut self.l, f, ld, |k| order[k], Some(&mut self.dinv));
         if res.is_err() {
-            self.clear(n);
-        } else {
-            self.refresh_dinv(0);
+            self.clear();
         }
         res
     }
@@ -663,7 +670,7 @@ impl Factor {
                         && self.pos[i] == NONE
                         && let Err(e) = self.append(h, n, i)
                     {
-                        self.clear(n);
+                        self.clear();
                         return Err(e);
                     }
                 }
