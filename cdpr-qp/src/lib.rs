@@ -52,8 +52,10 @@
 //! * **Tie rules.** Blocking bounds at the same step length: the smallest
 //!   variable index enters. Equal multipliers: the smallest index leaves.
 //! * **Zero tests.** A residual or multiplier is zero when it is below
-//!   `c (n + 1) eps s_i` with `s_i = sum_j |h_ij x_j| + |d_i|` (plus
-//!   `|A^T||y|`), the rounding-error bound of that very quantity
+//!   `c (n + 1) eps s_i` with `s_i = (sum_j |h_ij|) max_j |x_j| + |d_i|`
+//!   (plus `|A^T||y|`), a bound on `sum_j |h_ij x_j| + |d_i|` and so on
+//!   the rounding error of that very quantity (the row sums of `|H|` are
+//!   computed once per `H`)
 //!   ([`Settings::tol_factor`], `c = 4`). There is no other tolerance: the
 //!   active set is decided by signs, not by a convergence threshold.
 //! * **Finite termination and anti-cycling.** `H` is positive definite, so
@@ -76,10 +78,9 @@
 //! * **Warm starts** ([`WarmStart`]): from the previous solution, a point, or
 //!   a working set. In an MPC the active set changes little between periods,
 //!   so a solve is usually one factorisation of `H_FF` and two or three
-//!   triangular solves. The first step needs only the free rows `g_F` of the
-//!   gradient; the full gradient, from which the multipliers of the bounds
-//!   and the certificate are read, is computed once the working-set
-//!   minimiser is reached (or at once, if the start already is one).
+//!   triangular solves, plus two products with `H` (one pass each over its
+//!   lower triangle): the gradient for the first step, and the gradient at
+//!   the working-set minimiser that certifies it and prices the bounds.
 //!
 //! # The paper's method ([`Method::Paper`])
 //!

@@ -2,8 +2,11 @@
 //! updates, triangular solves and matrix-vector products.
 //!
 //! Storage is column-major with an explicit leading dimension `ld`, as in
-//! LAPACK and nalgebra. Every inner loop runs down a contiguous column so the
-//! compiler can vectorise it; nothing here allocates.
+//! LAPACK and nalgebra. Every inner loop runs down a contiguous column, with
+//! rows as the lanes of explicit SSE2 pairs ([`wide::f64x2`], safe and
+//! portable: plain arrays off x86). Explicit, because at these sizes the
+//! auto-vectoriser tends to pair *columns* instead and pay for transposes.
+//! Nothing here allocates.
 
 use wide::f64x2;
 
