@@ -651,19 +651,15 @@ impl Core {
         }
         let mut kkt = Kkt::default();
         let mut obj = 0.0;
-        let rows = self.x[..n]
-            .iter()
-            .zip(&self.lo[..n])
-            .zip(&self.hi[..n])
-            .zip(&self.state[..n])
-            .zip(&self.res[..n])
-            .zip(&self.g[..n])
-            .zip(&self.d[..n])
-            .zip(&mut self.sol.z[..n]);
-        for (((((((&xi, &l), &u), &st), &res), &g), &d), z_out) in rows {
-            let z = if st.is_active() { res } else { 0.0 };
-            *z_out = z;
-            kkt.stationarity = max_num(kkt.stationarity, (res - z).abs());
+        // Every slice has length n: the indexed loop carries one induction
+        // variable and no bounds checks.
+        let (x, lo, hi, state) = (&self.x[..n], &self.lo[..n], &self.hi[..n], &self.state[..n]);
+        let (res, g, d, z_out) = (&self.res[..n], &self.g[..n], &self.d[..n], &mut self.sol.z[..n]);
+        for i in 0..n {
+            let (xi, l, u, st, r) = (x[i], lo[i], hi[i], state[i], res[i]);
+            let z = if st.is_active() { r } else { 0.0 };
+            z_out[i] = z;
+            kkt.stationarity = max_num(kkt.stationarity, (r - z).abs());
             kkt.feasibility = max_num(max_num(kkt.feasibility, l - xi), xi - u);
             // Distance to the bound the multiplier's sign points at; an
             // infinite one (a multiplier on a missing bound) reads as NaN
@@ -683,7 +679,7 @@ impl Core {
                 _ => 0.0,
             };
             kkt.dual_sign = max_num(kkt.dual_sign, wrong);
-            obj += 0.5 * xi * (g + d);
+            obj += 0.5 * xi * (g[i] + d[i]);
         }
         for k in 0..p {
             kkt.feasibility = kkt.feasibility.max(self.r[k].abs());
