@@ -782,25 +782,32 @@ mod tests {
 
     #[test]
     fn solves_match_product() {
-        let n = 11;
-        let h = spd(n, 7);
-        let mut f = Factor::new(n);
-        f.refactor(&h, n, (0..n).filter(|i| i % 3 != 1)).unwrap();
-        f.delete(2);
-        f.append(&h, n, 4).unwrap();
-        let m = f.dim();
-        let b: Vec<f64> = (0..m).map(|k| (k as f64).sin()).collect();
-        let mut z = b.clone();
-        f.solve_in_place(&mut z);
-        for r in 0..m {
-            let hz: f64 = (0..m).map(|c| sym(&h, n, f.order[r], f.order[c]) * z[c]).sum();
-            assert!((hz - b[r]).abs() < 1e-10, "row {r}: {hz} vs {}", b[r]);
+        // Odd and even factor sizes, so that the two-column passes of the
+        // triangular solves meet both endings.
+        for n in [2, 3, 4, 5, 11, 16, 25, 30] {
+            let h = spd(n, 7 + n as u64);
+            let mut f = Factor::new(n);
+            f.refactor(&h, n, (0..n).filter(|i| i % 3 != 1)).unwrap();
+            if f.dim() > 2 {
+                f.delete(1);
+            }
+            f.append(&h, n, 1).unwrap();
+            let m = f.dim();
+            let b: Vec<f64> = (0..m).map(|k| (k as f64).sin()).collect();
+            let mut z = b.clone();
+            f.solve_in_place(&mut z);
+            for r in 0..m {
+                let hz: f64 = (0..m).map(|c| sym(&h, n, f.order[r], f.order[c]) * z[c]).sum();
+                assert!((hz - b[r]).abs() < 1e-9, "n {n} row {r}: {hz} vs {}", b[r]);
+            }
         }
     }
 
     #[test]
     fn cholesky_reproduces_matrix() {
-        for n in 1..=12 {
+        // Up to 40, so that every mix of the 8-, 4-, 2- and 1-row blocks of
+        // the kernel occurs.
+        for n in 1..=40 {
             let h = spd(n, 100 + n as u64);
             let ld = n + 3;
             let mut a = alloc::vec![7.0; ld * n];
