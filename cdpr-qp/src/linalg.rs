@@ -62,10 +62,11 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize, ld: usize) -> Result<(), QpErr
 /// [`cholesky_in_place`] reporting pivot failures through `index_of(column)`.
 ///
 /// Left-looking, two target columns at a time, their rows in blocks of
-/// four: a block of both columns stays in registers while every finished
-/// column streams past it once, so each loaded pair of `L` feeds four
-/// packed multiply-adds. The finished columns are walked by offset (no
-/// per-column slicing, no division for a chunk count).
+/// eight, four and two (one last row alone): a block of both columns stays
+/// in registers while every finished column streams past it once, so each
+/// loaded pair of `L` feeds two packed multiply-adds and each broadcast up
+/// to four. The finished columns are walked by offset (no per-column
+/// slicing, no division for a chunk count).
 pub(crate) fn cholesky_mapped(
     a: &mut [f64],
     n: usize,
@@ -272,7 +273,7 @@ fn pair(s: &[f64]) -> f64x2 {
 /// products of the four columns (rows `j..j + 4` of the result, by symmetry)
 /// and the update of its own two rows. Rows are the lanes of explicit SSE2
 /// pairs (the auto-vectoriser would pair columns and pay for transposes),
-/// and the zipped chunks carry no bounds checks.
+/// and the indexed loop over equal-length slices carries no bounds checks.
 pub(crate) fn symv_lower<const ABS: bool>(
     h: &[f64],
     n: usize,
@@ -316,6 +317,8 @@ pub(crate) fn symv_lower<const ABS: bool>(
         // bounds checks and no chunk iterators to set up.
         let len = n - below;
         let (c0, c1, c2, c3) = (&c0[below..], &c1[below..], &c2[below..], &c3[below..]);
+        // With ABS, `x` may be empty and is not read; any slice of the
+        // right length stands in.
         let x_rows = if ABS { c0 } else { &x[below..n] };
         let tail = &mut tail[..len];
         let mut i = 0;
