@@ -9,6 +9,40 @@ use crate::linalg::{self, Factor, dot};
 use crate::types::{BoundState, Kkt, Settings, Solution, Status, WarmStart};
 use crate::{QpError, validate};
 
+/// The [`QpSolver`](crate::QpSolver) methods that only forward to the
+/// shared [`Core`] (field `core`), written once for every solver type.
+macro_rules! forward_to_core {
+    () => {
+        fn update_h(&mut self, h: &[f64]) -> Result<(), QpError> {
+            let n = self.core.n;
+            self.core.load_h(h, n)
+        }
+
+        fn update_d(&mut self, d: &[f64]) -> Result<(), QpError> {
+            let n = self.core.n;
+            Core::load_vec("d", &mut self.core.d, d, n)
+        }
+
+        fn update_bounds(&mut self, lo: &[f64], hi: &[f64]) -> Result<(), QpError> {
+            let n = self.core.n;
+            self.core.load_bounds(lo, hi, n)
+        }
+
+        fn solution(&self) -> &Solution {
+            &self.core.sol
+        }
+
+        fn settings(&self) -> &Settings {
+            &self.core.settings
+        }
+
+        fn set_settings(&mut self, settings: Settings) {
+            self.core.settings = settings;
+        }
+    };
+}
+pub(crate) use forward_to_core;
+
 /// `max(a, b)` for numbers known not to be NaN: one `maxsd`, where
 /// `f64::max` pays for its NaN rules with a compare and a blend.
 #[inline(always)]

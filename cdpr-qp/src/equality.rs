@@ -190,30 +190,5 @@ impl QpSolver for EqualityQp {
         self.phase1()
     }
 
-    fn update_h(&mut self, h: &[f64]) -> Result<(), QpError> {
-        let n = self.core.n;
-        self.core.load_h(h, n)
-    }
-
-    fn update_d(&mut self, d: &[f64]) -> Result<(), QpError> {
-        let n = self.core.n;
-        Core::load_vec("d", &mut self.core.d, d, n)
-    }
-
-    fn update_bounds(&mut self, lo: &[f64], hi: &[f64]) -> Result<(), QpError> {
-        let n = self.core.n;
-        self.core.load_bounds(lo, hi, n)
-    }
-
-    fn solution(&self) -> &Solution {
-        &self.core.sol
-    }
-
-    fn settings(&self) -> &Settings {
-        &self.core.settings
-    }
-
-    fn set_settings(&mut self, settings: Settings) {
-        self.core.settings = settings;
-    }
+    crate::core::forward_to_core!();
 }
