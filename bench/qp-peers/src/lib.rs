@@ -417,28 +417,20 @@ impl Peer for Osqp {
         use std::borrow::Cow;
         let n = d.len();
         let t = Instant::now();
+        let (cp, ri, v) = triu_csc(h, n);
+        let pm = CscMatrix {
+            nrows: n,
+            ncols: n,
+            indptr: Cow::Owned(cp),
+            indices: Cow::Owned(ri),
+            data: Cow::Owned(v),
+        };
         match &mut self.prob {
             Some(p) => {
-                let (cp, ri, v) = triu_csc(h, n);
-                let pm = CscMatrix {
-                    nrows: n,
-                    ncols: n,
-                    indptr: Cow::Owned(cp),
-                    indices: Cow::Owned(ri),
-                    data: Cow::Owned(v),
-                };
                 p.update_P(pm);
                 p.update_lin_cost(d);
             }
             None => {
-                let (cp, ri, v) = triu_csc(h, n);
-                let pm = CscMatrix {
-                    nrows: n,
-                    ncols: n,
-                    indptr: Cow::Owned(cp),
-                    indices: Cow::Owned(ri),
-                    data: Cow::Owned(v),
-                };
                 let am = CscMatrix {
                     nrows: n,
                     ncols: n,
