@@ -477,10 +477,10 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
         lo: &SVector<f64, M>,
         hi: &SVector<f64, M>,
     ) -> Raw<N, M> {
-        let qr = Qr::new(wm.transpose());
-        if !qr.is_full_rank(RANK_TOLERANCE) {
-            return Raw::with_status(clamp_mid(lo, hi), TdStatus::Singular, 1);
-        }
+        let qr = match factor_transpose(wm, lo, hi) {
+            Ok(qr) => qr,
+            Err(singular) => return singular,
+        };
         let tol = self.settings.limit_tolerance * (1.0 + hi.amax());
         let improved = improved_closed_form(w, wm, lo, hi, tol);
         if improved.status.is_some() || violation(&improved.tensions, lo, hi) > tol {
@@ -515,10 +515,10 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
         lo: &SVector<f64, M>,
         hi: &SVector<f64, M>,
     ) -> Raw<N, M> {
-        let qr = Qr::new(wm.transpose());
-        if !qr.is_full_rank(RANK_TOLERANCE) {
-            return Raw::with_status(clamp_mid(lo, hi), TdStatus::Singular, 1);
-        }
+        let qr = match factor_transpose(wm, lo, hi) {
+            Ok(qr) => qr,
+            Err(singular) => return singular,
+        };
         let mid = (lo + hi) * 0.5;
         let particular = pott(&qr, w, wm, &mid);
         // Orthonormal basis of the null space of W: the last two columns of the full Q
@@ -606,11 +606,25 @@ fn closed_form<const N: usize, const M: usize>(
     lo: &SVector<f64, M>,
     hi: &SVector<f64, M>,
 ) -> Raw<N, M> {
-    let qr = Qr::new(wm.transpose());
-    if !qr.is_full_rank(RANK_TOLERANCE) {
-        return Raw::with_status(clamp_mid(lo, hi), TdStatus::Singular, 1);
+    match factor_transpose(wm, lo, hi) {
+        Ok(qr) => Raw::new(pott(&qr, w, wm, &clamp_mid(lo, hi)), 1),
+        Err(singular) => singular,
     }
-    Raw::new(pott(&qr, w, wm, &((lo + hi) * 0.5)), 1)
+}
+
+/// The QR of `W^T`, or, when `W` has lost rank, the result every method gives
+/// then: the middle of the box, flagged [`TdStatus::Singular`].
+fn factor_transpose<const N: usize, const M: usize>(
+    wm: &SMatrix<f64, N, M>,
+    lo: &SVector<f64, M>,
+    hi: &SVector<f64, M>,
+) -> Result<Qr<M, N>, Raw<N, M>> {
+    let qr = Qr::new(wm.transpose());
+    if qr.is_full_rank(RANK_TOLERANCE) {
+        Ok(qr)
+    } else {
+        Err(Raw::with_status(clamp_mid(lo, hi), TdStatus::Singular, 1))
+    }
 }
 
 /// `tau_m - W^+ (w + W tau_m)` with `W^T` already factored: the one place the closed form
