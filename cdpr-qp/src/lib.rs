@@ -116,6 +116,7 @@ mod core;
 mod equality;
 mod error;
 mod feasibility;
+mod lanes;
 mod linalg;
 mod types;
 mod validate;

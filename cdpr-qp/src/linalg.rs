@@ -3,14 +3,17 @@
 //!
 //! Storage is column-major with an explicit leading dimension `ld`, as in
 //! LAPACK and nalgebra. Every inner loop runs down a contiguous column, with
-//! rows as the lanes of explicit SSE2 pairs ([`wide::f64x2`], safe and
-//! portable: plain arrays off x86). Explicit, because at these sizes the
-//! auto-vectoriser tends to pair *columns* instead and pay for transposes.
+//! rows as the lanes of explicit SIMD registers ([`Lanes`]: four with FMA
+//! where the CPU has AVX2, else SSE2 / NEON pairs, chosen at run time by
+//! [`dispatch!`]). Explicit, because at these sizes the auto-vectoriser tends
+//! to pair *columns* instead and pay for transposes. A loop over rows takes
+//! full registers, then (four-lane case) one pair, then one last row.
 //! Nothing here allocates.
 
 use wide::f64x2;
 
 use crate::QpError;
+use crate::lanes::{Lanes, Pairs, dispatch};
 
 /// Marker for "not in the factor".
 pub(crate) const NONE: usize = usize::MAX;
@@ -62,12 +65,31 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize, ld: usize) -> Result<(), QpErr
 /// [`cholesky_in_place`] reporting pivot failures through `index_of(column)`.
 ///
 /// Left-looking, two target columns at a time, their rows in blocks of
-/// eight, four and two (one last row alone): a block of both columns stays
-/// in registers while every finished column streams past it once, so each
-/// loaded pair of `L` feeds two packed multiply-adds and each broadcast up
-/// to four. The finished columns are walked by offset (no per-column
-/// slicing, no division for a chunk count).
+/// four, two and one registers (then a pair and one last row): a block of
+/// both columns stays in registers while every finished column streams past
+/// it once, so each loaded register of `L` feeds two multiply-adds and each
+/// broadcast up to four. The finished columns are walked by offset (no
+/// per-column slicing, no division for a chunk count).
+///
+/// The pivots form a dependency chain, and at these sizes its latency, not
+/// the flops, sets the time. So each column's terms in the next columns are
+/// taken from the *unscaled* column `w = l l_jj` as `w_i w_k / p_j`: they
+/// wait for the division `1 / p_j` only, while the square root and the
+/// scaling run beside them (a column is scaled once the next step has read
+/// it).
 pub(crate) fn cholesky_mapped(
+    a: &mut [f64],
+    n: usize,
+    ld: usize,
+    index_of: impl Fn(usize) -> usize,
+    dinv: Option<&mut [f64]>,
+) -> Result<(), QpError> {
+    dispatch!(|l| cholesky_lanes(l, a, n, ld, index_of, dinv))
+}
+
+#[inline(always)]
+fn cholesky_lanes<L: Lanes>(
+    l: L,
     a: &mut [f64],
     n: usize,
     ld: usize,
@@ -81,6 +103,9 @@ pub(crate) fn cholesky_mapped(
             d[j] = inv;
         }
     };
+    let w = L::W;
+    // 1 / p of column j - 1, which is still unscaled (1 when j = 0).
+    let mut dp_last = 1.0;
     let mut j = 0;
     while j < n {
         let (done, rest) = a.split_at_mut(j * ld);
@@ -92,124 +117,176 @@ pub(crate) fn cholesky_mapped(
             // Row j of column j + 1 is in the strict upper triangle: the
             // blocks update it along with the rest and it is put back.
             let upper = col_b[0];
+            let at = (j, m, dp_last);
             let mut r = 0;
-            while r + 8 <= m {
-                update_block::<4>(done, ld, j, m, r, col_a, col_b);
-                r += 8;
+            while r + 4 * w <= m {
+                update_block::<L, 4>(l, done, ld, at, r, col_a, col_b);
+                r += 4 * w;
             }
-            if r + 4 <= m {
-                update_block::<2>(done, ld, j, m, r, col_a, col_b);
-                r += 4;
+            if r + 2 * w <= m {
+                update_block::<L, 2>(l, done, ld, at, r, col_a, col_b);
+                r += 2 * w;
             }
-            if r + 2 <= m {
-                update_block::<1>(done, ld, j, m, r, col_a, col_b);
+            if r + w <= m {
+                update_block::<L, 1>(l, done, ld, at, r, col_a, col_b);
+                r += w;
+            }
+            if w > 2 && r + 2 <= m {
+                update_block::<Pairs, 1>(Pairs, done, ld, at, r, col_a, col_b);
                 r += 2;
             }
             if r < m {
                 let (mut ta, mut tb) = (col_a[r], col_b[r]);
                 let mut off = j;
-                for _ in 0..j {
+                for k in 0..j {
                     let ck = &done[off..off + m];
-                    ta -= ck[0] * ck[r];
-                    tb -= ck[1] * ck[r];
+                    let s = if k + 1 == j { dp_last } else { 1.0 };
+                    ta -= (ck[0] * s) * ck[r];
+                    tb -= (ck[1] * s) * ck[r];
                     off += ld;
                 }
                 col_a[r] = ta;
                 col_b[r] = tb;
             }
             col_b[0] = upper;
-            keep(j, finish_column(col_a, n, diag_a, || index_of(j))?);
-            let col_b = &mut col_b[1..];
-            let lba = col_a[1];
-            for (tb, x) in col_b.iter_mut().zip(&col_a[1..]) {
-                *tb -= lba * x;
+            if j > 0 {
+                let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + n];
+                keep(j - 1, scale_column(l, last, dp_last));
             }
-            keep(j + 1, finish_column(col_b, n, diag_b, || index_of(j + 1))?);
+            let dp_a = 1.0 / check_pivot(col_a[0], n, diag_a, || index_of(j))?;
+            let coef = col_a[1] * dp_a;
+            let col_b = &mut col_b[1..];
+            for (tb, x) in col_b.iter_mut().zip(&col_a[1..]) {
+                *tb -= coef * x;
+            }
+            keep(j, scale_column(l, col_a, dp_a));
+            // Column j + 1 is checked now and scaled by the next step.
+            dp_last = 1.0 / check_pivot(col_b[0], n, diag_b, || index_of(j + 1))?;
+            if j + 2 == n {
+                keep(j + 1, scale_column(l, col_b, dp_last));
+            }
             j += 2;
         } else {
             let col = &mut rest[j..n];
             let diag = col[0];
             let mut off = j;
-            for _ in 0..j {
+            for k in 0..j {
                 let l0 = done[off];
-                col[0] -= l0 * l0;
+                let s = if k + 1 == j { dp_last } else { 1.0 };
+                col[0] -= (l0 * s) * l0;
                 off += ld;
             }
-            keep(j, finish_column(col, n, diag, || index_of(j))?);
+            if j > 0 {
+                let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + n];
+                keep(j - 1, scale_column(l, last, dp_last));
+            }
+            let dp = 1.0 / check_pivot(col[0], n, diag, || index_of(j))?;
+            keep(j, scale_column(l, col, dp));
             j += 1;
         }
     }
     Ok(())
 }
 
-/// Rows `r .. r + 2P` (relative to row `j`) of target columns `j`
+/// Rows `r .. r + P W` (relative to row `j`) of target columns `j`
 /// (`col_a`) and `j + 1` (`col_b`), both sliced from row `j`, minus their
-/// products with the `j` finished columns of `done`. The `2P`-row block of
-/// both columns stays in `2P` registers while the finished columns stream
-/// past; each broadcast feeds `P` packed multiply-adds.
+/// products with the `j` finished columns of `done`; `at = (j, n - j,
+/// dp_last)`, column `j - 1` being unscaled and its terms multiplied by
+/// `dp_last`. The block of both columns stays in `2P` registers while the
+/// finished columns stream past; each broadcast feeds `P` multiply-adds.
 #[inline(always)]
-fn update_block<const P: usize>(
+fn update_block<L: Lanes, const P: usize>(
+    l: L,
     done: &[f64],
     ld: usize,
-    j: usize,
-    m: usize,
+    at: (usize, usize, f64),
     r: usize,
     col_a: &mut [f64],
     col_b: &mut [f64],
 ) {
-    let (rows_a, rows_b) = (&mut col_a[r..r + 2 * P], &mut col_b[r..r + 2 * P]);
-    let mut ta = [f64x2::ZERO; P];
-    let mut tb = [f64x2::ZERO; P];
+    /// The terms of one finished column `ck` (sliced from row `j`), its
+    /// broadcasts multiplied by `s`.
+    #[inline(always)]
+    fn term<L: Lanes, const P: usize>(
+        l: L,
+        ck: &[f64],
+        s: f64,
+        r: usize,
+        ta: &mut [L::V; P],
+        tb: &mut [L::V; P],
+    ) {
+        let w = L::W;
+        let (la, lb) = (l.splat(ck[0] * s), l.splat(ck[1] * s));
+        let v = &ck[r..r + P * w];
+        for q in 0..P {
+            let vq = l.load(&v[q * w..]);
+            ta[q] = l.mul_sub_from(la, vq, ta[q]);
+            tb[q] = l.mul_sub_from(lb, vq, tb[q]);
+        }
+    }
+    let (j, m, dp_last) = at;
+    let w = L::W;
+    let (rows_a, rows_b) = (&mut col_a[r..r + P * w], &mut col_b[r..r + P * w]);
+    let mut ta = [l.zero(); P];
+    let mut tb = [l.zero(); P];
     for q in 0..P {
-        ta[q] = pair(&rows_a[2 * q..]);
-        tb[q] = pair(&rows_b[2 * q..]);
+        ta[q] = l.load(&rows_a[q * w..]);
+        tb[q] = l.load(&rows_b[q * w..]);
     }
     let mut off = j;
-    for _ in 0..j {
-        let ck = &done[off..off + m];
-        let (la, lb) = (f64x2::splat(ck[0]), f64x2::splat(ck[1]));
-        let v = &ck[r..r + 2 * P];
-        for q in 0..P {
-            let vq = pair(&v[2 * q..]);
-            ta[q] -= la * vq;
-            tb[q] -= lb * vq;
-        }
+    for _ in 1..j {
+        term::<L, P>(l, &done[off..off + m], 1.0, r, &mut ta, &mut tb);
         off += ld;
     }
+    if j > 0 {
+        term::<L, P>(l, &done[off..off + m], dp_last, r, &mut ta, &mut tb);
+    }
     for q in 0..P {
-        rows_a[2 * q..2 * q + 2].copy_from_slice(&ta[q].to_array());
-        rows_b[2 * q..2 * q + 2].copy_from_slice(&tb[q].to_array());
+        l.store(ta[q], &mut rows_a[q * w..]);
+        l.store(tb[q], &mut rows_b[q * w..]);
     }
 }
 
-/// Checks the pivot `col[0]` of an updated column, scales it into `L` and
-/// returns `1 / l_jj`.
+/// Scales an updated column `col` (from its diagonal down; pivot `p =
+/// col[0]`, already checked, and `dp = 1 / p`) into `L`; returns `1 / l_jj`.
 #[inline(always)]
-fn finish_column(
-    col: &mut [f64],
-    n: usize,
-    diag: f64,
-    index: impl Fn() -> usize,
-) -> Result<f64, QpError> {
-    let pivot = col[0];
+fn scale_column<L: Lanes>(l: L, col: &mut [f64], dp: f64) -> f64 {
+    // 1 / sqrt(p) as sqrt(p) * (1 / p): the square root and the division
+    // run in parallel instead of one after the other.
+    let r = sqrt(col[0]);
+    let inv = r * dp;
+    col[0] = r;
+    scale_in_place(l, &mut col[1..], inv);
+    inv
+}
+/// `pivot` if it is admissible for a column whose original diagonal was
+/// `diag` (positive, finite, above [`pivot_floor`]).
+#[inline(always)]
+fn check_pivot(pivot: f64, n: usize, diag: f64, index: impl Fn() -> usize) -> Result<f64, QpError> {
     if pivot.is_nan() || pivot <= pivot_floor(n, diag) || !pivot.is_finite() {
         return Err(QpError::NotPositiveDefinite { index: index(), pivot });
     }
-    // 1 / sqrt(p) as sqrt(p) * (1 / p): the square root and the division
-    // run in parallel instead of one after the other on the chain that
-    // leads to the next column.
-    let r = sqrt(pivot);
-    let inv = r * (1.0 / pivot);
-    col[0] = r;
-    let scale = f64x2::splat(inv);
-    let mut pairs = col[1..].chunks_exact_mut(2);
-    for t in &mut pairs {
-        t.copy_from_slice(&(pair(t) * scale).to_array());
+    Ok(pivot)
+}
+
+/// `s *= k`.
+#[inline(always)]
+fn scale_in_place<L: Lanes>(l: L, s: &mut [f64], k: f64) {
+    let len = s.len();
+    let kv = l.splat(k);
+    let mut i = 0;
+    while i + L::W <= len {
+        l.store(l.mul(l.load(&s[i..]), kv), &mut s[i..]);
+        i += L::W;
     }
-    for t in pairs.into_remainder() {
-        *t *= inv;
+    if L::W > 2 && i + 2 <= len {
+        let t = &mut s[i..i + 2];
+        t.copy_from_slice(&(pair(t) * f64x2::splat(k)).to_array());
+        i += 2;
     }
-    Ok(inv)
+    if i < len {
+        s[i] *= k;
+    }
 }
 
 /// Solves `L w = v` in place (`v` becomes `w`), `L` lower triangular `n x n`.
@@ -268,13 +345,25 @@ fn pair(s: &[f64]) -> f64x2 {
 /// then not read), for a symmetric `H` of which only the lower triangle of
 /// the column-major `n x n` `h` is read.
 ///
-/// One pass down the lower triangle, four columns at a time: each pair of
-/// rows below the diagonal block is loaded once and feeds both the dot
+/// One pass down the lower triangle, four columns at a time: each register
+/// of rows below the diagonal block is loaded once and feeds both the dot
 /// products of the four columns (rows `j..j + 4` of the result, by symmetry)
-/// and the update of its own two rows. Rows are the lanes of explicit SSE2
-/// pairs (the auto-vectoriser would pair columns and pay for transposes),
-/// and the indexed loop over equal-length slices carries no bounds checks.
+/// and the update of its own rows. Rows are the lanes (the auto-vectoriser
+/// would pair columns and pay for transposes), and the indexed loop over
+/// equal-length slices carries no bounds checks.
 pub(crate) fn symv_lower<const ABS: bool>(
+    h: &[f64],
+    n: usize,
+    x: &[f64],
+    d: &[f64],
+    y: &mut [f64],
+) {
+    dispatch!(|l| symv_lower_lanes::<_, ABS>(l, h, n, x, d, y))
+}
+
+#[inline(always)]
+fn symv_lower_lanes<L: Lanes, const ABS: bool>(
+    l: L,
     h: &[f64],
     n: usize,
     x: &[f64],
@@ -293,12 +382,12 @@ pub(crate) fn symv_lower<const ABS: bool>(
     while j + 4 <= n {
         let col = |c: usize| &h[(j + c) * n..(j + c) * n + n];
         let (c0, c1, c2, c3) = (col(0), col(1), col(2), col(3));
-        let b = [xs(j), xs(j + 1), xs(j + 2), xs(j + 3)].map(f64x2::splat);
-        let x_top = [xs(j), xs(j + 1)];
-        let x_bot = [xs(j + 2), xs(j + 3)];
+        let xj = [xs(j), xs(j + 1), xs(j + 2), xs(j + 3)];
+        let x_top = [xj[0], xj[1]];
+        let x_bot = [xj[2], xj[3]];
         // The 4 x 4 diagonal block [[A, B^T], [B, C]]: A and C are 2 x 2
         // symmetric (three stored elements each), B is the full 2 x 2
-        // block below A, one SSE2 pair per column.
+        // block below A, one pair per column.
         let sym2 = |cl: &[f64], cr: &[f64], at: usize, xv: [f64; 2]| {
             let (a00, a10, a11) = (m(cl[at]), m(cl[at + 1]), m(cr[at + 1]));
             [a00 * xv[0] + a10 * xv[1], a10 * xv[0] + a11 * xv[1]]
@@ -308,56 +397,38 @@ pub(crate) fn symv_lower<const ABS: bool>(
         let mv = |v: f64x2| if ABS { v.abs() } else { v };
         let (q0, q1) = (mv(pair(&c0[j + 2..])), mv(pair(&c1[j + 2..])));
         let xb = if ABS { f64x2::splat(1.0) } else { f64x2::new(x_bot) };
-        let mut acc = [q0 * xb, q1 * xb, f64x2::ZERO, f64x2::ZERO];
-        let bx = (q0 * b[0] + q1 * b[1]).to_array();
+        let mut acc2 = [q0 * xb, q1 * xb, f64x2::ZERO, f64x2::ZERO];
+        let bx = (q0 * f64x2::splat(xj[0]) + q1 * f64x2::splat(xj[1])).to_array();
         let mut own = [top[0], top[1], bot[0] + bx[0], bot[1] + bx[1]];
         let below = j + 4;
         let (head, tail) = y.split_at_mut(below);
         // Every slice below has length `len`, so the indexed loop needs no
         // bounds checks and no chunk iterators to set up.
         let len = n - below;
-        let (c0, c1, c2, c3) = (&c0[below..], &c1[below..], &c2[below..], &c3[below..]);
+        let cols = [&c0[below..], &c1[below..], &c2[below..], &c3[below..]];
         // With ABS, `x` may be empty and is not read; any slice of the
         // right length stands in.
-        let x_rows = if ABS { c0 } else { &x[below..n] };
+        let x_rows = if ABS { cols[0] } else { &x[below..n] };
         let tail = &mut tail[..len];
+        let mut acc = [l.zero(); 4];
         let mut i = 0;
-        while i + 2 <= len {
-            let p = [
-                mv(pair(&c0[i..i + 2])),
-                mv(pair(&c1[i..i + 2])),
-                mv(pair(&c2[i..i + 2])),
-                mv(pair(&c3[i..i + 2])),
-            ];
-            let yv = &mut tail[i..i + 2];
-            let mut t = pair(yv);
-            if ABS {
-                for c in 0..4 {
-                    acc[c] += p[c];
-                }
-                t += (p[0] + p[1]) + (p[2] + p[3]);
-            } else {
-                let xv = pair(&x_rows[i..i + 2]);
-                for c in 0..4 {
-                    acc[c] += p[c] * xv;
-                    t += p[c] * b[c];
-                }
-            }
-            yv.copy_from_slice(&t.to_array());
+        while i + L::W <= len {
+            symv_rows::<L, ABS>(l, cols, x_rows, xj, tail, i, &mut acc);
+            i += L::W;
+        }
+        if L::W > 2 && i + 2 <= len {
+            symv_rows::<Pairs, ABS>(Pairs, cols, x_rows, xj, tail, i, &mut acc2);
             i += 2;
         }
-        let (c0, c1, c2, c3) = (col(0), col(1), col(2), col(3));
-        if (n - below) % 2 == 1 {
-            let i = n - 1;
-            for (c, cc) in [c0, c1, c2, c3].into_iter().enumerate() {
+        if i < len {
+            for (c, cc) in cols.into_iter().enumerate() {
                 let v = m(cc[i]);
-                own[c] += v * xs(i);
-                tail[i - below] += v * xs(j + c);
+                own[c] += v * if ABS { 1.0 } else { x_rows[i] };
+                tail[i] += v * xj[c];
             }
         }
         for c in 0..4 {
-            let [a0, a1] = acc[c].to_array();
-            head[j + c] += own[c] + (a0 + a1);
+            head[j + c] += own[c] + (Pairs.sum(acc2[c]) + l.sum(acc[c]));
         }
         j += 4;
     }
@@ -373,6 +444,44 @@ pub(crate) fn symv_lower<const ABS: bool>(
     }
 }
 
+/// One register of rows `i..i + W` below the diagonal block of four
+/// columns `cols` (element `x_j` of each in `xj`): adds their products with
+/// `x_rows` into the columns' accumulators `acc`, and their products with
+/// `xj` into `y_rows`. With `ABS`, absolute values and `x = 1`.
+#[inline(always)]
+fn symv_rows<L: Lanes, const ABS: bool>(
+    l: L,
+    cols: [&[f64]; 4],
+    x_rows: &[f64],
+    xj: [f64; 4],
+    y_rows: &mut [f64],
+    i: usize,
+    acc: &mut [L::V; 4],
+) {
+    // No array `map`: a closure the compiler declines to inline would run
+    // without the dispatched CPU features.
+    let mut p = [l.zero(); 4];
+    for c in 0..4 {
+        let v = l.load(&cols[c][i..]);
+        p[c] = if ABS { l.abs(v) } else { v };
+    }
+    let yv = &mut y_rows[i..];
+    let mut t = l.load(yv);
+    if ABS {
+        for c in 0..4 {
+            acc[c] = l.add(acc[c], p[c]);
+        }
+        t = l.add(t, l.add(l.add(p[0], p[1]), l.add(p[2], p[3])));
+    } else {
+        let xv = l.load(&x_rows[i..]);
+        for c in 0..4 {
+            acc[c] = l.mul_add(p[c], xv, acc[c]);
+            t = l.mul_add(p[c], l.splat(xj[c]), t);
+        }
+    }
+    l.store(t, yv);
+}
+
 /// `H_ij` of a symmetric matrix stored as its lower triangle.
 #[inline(always)]
 pub(crate) fn sym(h: &[f64], n: usize, i: usize, j: usize) -> f64 {
@@ -380,11 +489,22 @@ pub(crate) fn sym(h: &[f64], n: usize, i: usize, j: usize) -> f64 {
 }
 
 /// [`solve_lower_in_place`] multiplying by `dinv[k] = 1 / l_kk`.
-#[inline]
 fn forward_dinv(l: &[f64], dinv: &[f64], f: usize, ld: usize, v: &mut [f64]) {
+    dispatch!(|lanes| forward_dinv_lanes(lanes, l, dinv, f, ld, v))
+}
+
+#[inline(always)]
+fn forward_dinv_lanes<L: Lanes>(
+    lanes: L,
+    l: &[f64],
+    dinv: &[f64],
+    f: usize,
+    ld: usize,
+    v: &mut [f64],
+) {
     // Two columns at a time: their two unknowns come from the 2 x 2
     // diagonal block, then one pass updates the rest of `v` with both, each
-    // loaded pair of `v` taking four multiply-adds.
+    // loaded register of `v` taking two multiply-adds per lane.
     let (v, dinv) = (&mut v[..f], &dinv[..f]);
     let mut k = 0;
     while k + 2 <= f {
@@ -394,21 +514,50 @@ fn forward_dinv(l: &[f64], dinv: &[f64], f: usize, ld: usize, v: &mut [f64]) {
         v[k] = w0;
         v[k + 1] = w1;
         let below = k + 2;
-        let (b0, b1) = (f64x2::splat(w0), f64x2::splat(w1));
-        let mut rows = v[below..].chunks_exact_mut(2);
-        let mut p0 = c0[below..].chunks_exact(2);
-        let mut p1 = c1[below..].chunks_exact(2);
-        for ((t, a), b) in (&mut rows).zip(&mut p0).zip(&mut p1) {
-            t.copy_from_slice(&(pair(t) - b0 * pair(a) - b1 * pair(b)).to_array());
+        let (rows, c0, c1) = (&mut v[below..], &c0[below..], &c1[below..]);
+        let len = rows.len();
+        let mut i = 0;
+        while i + L::W <= len {
+            forward_rows(lanes, rows, c0, c1, w0, w1, i);
+            i += L::W;
         }
-        if let ([t], [a], [b]) = (rows.into_remainder(), p0.remainder(), p1.remainder()) {
-            *t -= w0 * a + w1 * b;
+        if L::W > 2 && i + 2 <= len {
+            forward_rows(Pairs, rows, c0, c1, w0, w1, i);
+            i += 2;
+        }
+        if i < len {
+            rows[i] -= w0 * c0[i] + w1 * c1[i];
         }
         k += 2;
     }
     if k < f {
         v[k] *= dinv[k];
     }
+}
+
+/// `rows[i..i + W] -= w0 c0[i..] + w1 c1[i..]`.
+#[inline(always)]
+fn forward_rows<L: Lanes>(
+    l: L,
+    rows: &mut [f64],
+    c0: &[f64],
+    c1: &[f64],
+    w0: f64,
+    w1: f64,
+    i: usize,
+) {
+    let t = l.load(&rows[i..]);
+    let t = l.mul_sub_from(l.splat(w0), l.load(&c0[i..]), t);
+    let t = l.mul_sub_from(l.splat(w1), l.load(&c1[i..]), t);
+    l.store(t, &mut rows[i..]);
+}
+
+/// `(s0, s1) += (c0[i..i + W], c1[i..i + W]) * w[i..i + W]`, lane by lane.
+#[inline(always)]
+fn backward_rows<L: Lanes>(l: L, w: &[f64], c0: &[f64], c1: &[f64], i: usize, s: &mut [L::V; 2]) {
+    let t = l.load(&w[i..]);
+    s[0] = l.mul_add(l.load(&c0[i..]), t, s[0]);
+    s[1] = l.mul_add(l.load(&c1[i..]), t, s[1]);
 }
 
 /// A Cholesky factor `L L^T = H_FF` of the free block, with the ordered list
@@ -506,10 +655,7 @@ impl Factor {
         forward_dinv(&self.l, &self.dinv, f, ld, &mut self.tmp);
         let w = &self.tmp[..f];
         let hjj = h[j * n + j];
-        let pivot = hjj - dot(w, w);
-        if pivot.is_nan() || pivot <= pivot_floor(f + 1, hjj) || !pivot.is_finite() {
-            return Err(QpError::NotPositiveDefinite { index: j, pivot });
-        }
+        let pivot = check_pivot(hjj - dot(w, w), f + 1, hjj, || j)?;
         for k in 0..f {
             self.l[k * ld + f] = w[k];
         }
@@ -587,6 +733,11 @@ impl Factor {
     /// `L^T z = w` in place with the stored reciprocal diagonal.
     #[inline]
     fn backward(&self, w: &mut [f64]) {
+        dispatch!(|lanes| self.backward_lanes(lanes, w))
+    }
+
+    #[inline(always)]
+    fn backward_lanes<L: Lanes>(&self, lanes: L, w: &mut [f64]) {
         // Two rows at a time, bottom up: the dot products of columns k - 1
         // and k with the finished part of `w` share its loads, then the
         // 2 x 2 diagonal block gives the two unknowns.
@@ -600,20 +751,24 @@ impl Factor {
         while k >= 2 {
             let (hi, lo) = (k - 1, k - 2);
             let (c0, c1) = (&l[lo * ld..lo * ld + f], &l[hi * ld..hi * ld + f]);
-            let (mut s0, mut s1) = (f64x2::ZERO, f64x2::ZERO);
-            let mut done = w[k..].chunks_exact(2);
-            let mut p0 = c0[k..].chunks_exact(2);
-            let mut p1 = c1[k..].chunks_exact(2);
-            for ((t, a), b) in (&mut done).zip(&mut p0).zip(&mut p1) {
-                let t = pair(t);
-                s0 += pair(a) * t;
-                s1 += pair(b) * t;
+            let (done, b0, b1) = (&w[k..], &c0[k..], &c1[k..]);
+            let len = done.len();
+            let mut s = [lanes.zero(); 2];
+            let mut s2 = [f64x2::ZERO; 2];
+            let mut i = 0;
+            while i + L::W <= len {
+                backward_rows(lanes, done, b0, b1, i, &mut s);
+                i += L::W;
             }
-            let ([a0, a1], [b0, b1]) = (s0.to_array(), s1.to_array());
-            let (mut d0, mut d1) = (a0 + a1, b0 + b1);
-            if let ([t], [a], [b]) = (done.remainder(), p0.remainder(), p1.remainder()) {
-                d0 += a * t;
-                d1 += b * t;
+            if L::W > 2 && i + 2 <= len {
+                backward_rows(Pairs, done, b0, b1, i, &mut s2);
+                i += 2;
+            }
+            let mut d0 = lanes.sum(s[0]) + Pairs.sum(s2[0]);
+            let mut d1 = lanes.sum(s[1]) + Pairs.sum(s2[1]);
+            if i < len {
+                d0 += b0[i] * done[i];
+                d1 += b1[i] * done[i];
             }
             let w_hi = (w[hi] - d1) * dinv[hi];
             w[hi] = w_hi;
@@ -692,6 +847,20 @@ mod tests {
     use super::*;
     use alloc::vec::Vec;
 
+    /// Runs the generic check `$check` with every [`Lanes`] this CPU has:
+    /// the portable pairs always (the only path off x86-64 or without AVX2),
+    /// and the AVX2 quads where present, so both kernels are tested on any
+    /// machine that can run them.
+    macro_rules! each_lanes {
+        ($check:ident) => {{
+            $check(Pairs);
+            #[cfg(target_arch = "x86_64")]
+            if let Some(v3) = pulp::x86::V3::try_new() {
+                $check(crate::lanes::Quads(v3));
+            }
+        }};
+    }
+
     fn spd(n: usize, seed: u64) -> Vec<f64> {
         let mut s = seed;
         let mut rnd = || {
@@ -759,77 +928,111 @@ mod tests {
 
     #[test]
     fn symmetric_product_matches_naive() {
-        for n in (1..=14).chain([23, 24, 25]) {
-            let full = spd(n, 7 * n as u64);
-            // Lower triangle only; the strict upper one holds garbage.
-            let mut h = full.clone();
-            for j in 0..n {
-                for i in 0..j {
-                    h[j * n + i] = f64::NAN;
+        fn check<L: Lanes>(l: L) {
+            for n in (1..=14).chain([23, 24, 25]) {
+                let full = spd(n, 7 * n as u64);
+                // Lower triangle only; the strict upper one holds garbage.
+                let mut h = full.clone();
+                for j in 0..n {
+                    for i in 0..j {
+                        h[j * n + i] = f64::NAN;
+                    }
+                }
+                let x: Vec<f64> = (0..n).map(|i| 1.0 - 0.25 * i as f64).collect();
+                let d: Vec<f64> = (0..n).map(|i| -(i as f64)).collect();
+                let (mut y, mut ya) = (alloc::vec![f64::NAN; n], alloc::vec![f64::NAN; n]);
+                symv_lower_lanes::<L, false>(l, &h, n, &x, &d, &mut y);
+                symv_lower_lanes::<L, true>(l, &h, n, &[], &[], &mut ya);
+                for i in 0..n {
+                    let row = |j: usize| full[j * n + i];
+                    let want: f64 = d[i] + (0..n).map(|j| row(j) * x[j]).sum::<f64>();
+                    let want_abs: f64 = (0..n).map(|j| row(j).abs()).sum();
+                    assert!((y[i] - want).abs() <= 1e-12 * (1.0 + want.abs()), "n {n} i {i}");
+                    assert!((ya[i] - want_abs).abs() <= 1e-13 * want_abs, "n {n} i {i}");
                 }
             }
-            let x: Vec<f64> = (0..n).map(|i| 1.0 - 0.25 * i as f64).collect();
-            let d: Vec<f64> = (0..n).map(|i| -(i as f64)).collect();
-            let (mut y, mut ya) = (alloc::vec![f64::NAN; n], alloc::vec![f64::NAN; n]);
-            symv_lower::<false>(&h, n, &x, &d, &mut y);
-            symv_lower::<true>(&h, n, &[], &[], &mut ya);
-            for i in 0..n {
-                let row = |j: usize| full[j * n + i];
-                let want: f64 = d[i] + (0..n).map(|j| row(j) * x[j]).sum::<f64>();
-                let want_abs: f64 = (0..n).map(|j| row(j).abs()).sum();
-                assert!((y[i] - want).abs() <= 1e-12 * (1.0 + want.abs()), "n {n} i {i}");
-                assert!((ya[i] - want_abs).abs() <= 1e-13 * want_abs, "n {n} i {i}");
-            }
         }
+        each_lanes!(check);
     }
 
     #[test]
     fn solves_match_product() {
         // Odd and even factor sizes, so that the two-column passes of the
-        // triangular solves meet both endings.
-        for n in [2, 3, 4, 5, 11, 16, 25, 30] {
-            let h = spd(n, 7 + n as u64);
-            let mut f = Factor::new(n);
-            f.refactor(&h, n, (0..n).filter(|i| i % 3 != 1)).unwrap();
-            if f.dim() > 2 {
-                f.delete(1);
-            }
-            f.append(&h, n, 1).unwrap();
-            let m = f.dim();
-            let b: Vec<f64> = (0..m).map(|k| (k as f64).sin()).collect();
-            let mut z = b.clone();
-            f.solve_in_place(&mut z);
-            for r in 0..m {
-                let hz: f64 = (0..m).map(|c| sym(&h, n, f.order[r], f.order[c]) * z[c]).sum();
-                assert!((hz - b[r]).abs() < 1e-9, "n {n} row {r}: {hz} vs {}", b[r]);
+        // triangular solves meet both endings, and every mix of full
+        // registers, pair and last row.
+        fn check<L: Lanes>(l: L) {
+            for n in [2, 3, 4, 5, 7, 11, 16, 25, 30] {
+                let h = spd(n, 7 + n as u64);
+                let mut f = Factor::new(n);
+                f.refactor(&h, n, (0..n).filter(|i| i % 3 != 1)).unwrap();
+                if f.dim() > 2 {
+                    f.delete(1);
+                }
+                f.append(&h, n, 1).unwrap();
+                let m = f.dim();
+                let b: Vec<f64> = (0..m).map(|k| (k as f64).sin()).collect();
+                let mut z = b.clone();
+                forward_dinv_lanes(l, &f.l, &f.dinv, m, f.cap, &mut z);
+                f.backward_lanes(l, &mut z);
+                for r in 0..m {
+                    let hz: f64 = (0..m).map(|c| sym(&h, n, f.order[r], f.order[c]) * z[c]).sum();
+                    assert!((hz - b[r]).abs() < 1e-9, "n {n} row {r}: {hz} vs {}", b[r]);
+                }
             }
         }
+        each_lanes!(check);
     }
 
     #[test]
     fn cholesky_reproduces_matrix() {
-        // Up to 40, so that every mix of the 8-, 4-, 2- and 1-row blocks of
-        // the kernel occurs.
-        for n in 1..=40 {
-            let h = spd(n, 100 + n as u64);
-            let ld = n + 3;
-            let mut a = alloc::vec![7.0; ld * n];
-            for j in 0..n {
-                a[j * ld..j * ld + n].copy_from_slice(&h[j * n..j * n + n]);
-            }
-            cholesky_in_place(&mut a, n, ld).unwrap();
-            for j in 0..n {
-                for i in 0..n {
-                    if i < j {
-                        // Strict upper triangle and padding rows untouched.
-                        assert_eq!(a[j * ld + i], h[j * n + i]);
-                        continue;
-                    }
-                    let llt: f64 = (0..=j).map(|k| a[k * ld + i] * a[k * ld + j]).sum();
-                    assert!((llt - h[j * n + i]).abs() < 1e-12, "n {n} ({i},{j})");
+        // Up to 40, so that every mix of the row blocks of the kernel (four,
+        // two, one registers, a pair, a last row) occurs for both widths.
+        fn check<L: Lanes>(l: L) {
+            for n in 1..=40 {
+                let h = spd(n, 100 + n as u64);
+                let ld = n + 3;
+                let mut a = alloc::vec![7.0; ld * n];
+                for j in 0..n {
+                    a[j * ld..j * ld + n].copy_from_slice(&h[j * n..j * n + n]);
                 }
-                assert!(a[j * ld + n..j * ld + ld].iter().all(|&v| v == 7.0));
+                let mut dinv = alloc::vec![0.0; n];
+                cholesky_lanes(l, &mut a, n, ld, |j| j, Some(&mut dinv)).unwrap();
+                for j in 0..n {
+                    for i in 0..n {
+                        if i < j {
+                            // Strict upper triangle and padding rows untouched.
+                            assert_eq!(a[j * ld + i], h[j * n + i]);
+                            continue;
+                        }
+                        let llt: f64 = (0..=j).map(|k| a[k * ld + i] * a[k * ld + j]).sum();
+                        assert!((llt - h[j * n + i]).abs() < 1e-12, "n {n} ({i},{j})");
+                    }
+                    assert!(a[j * ld + n..j * ld + ld].iter().all(|&v| v == 7.0));
+                    let inv = 1.0 / a[j * ld + j];
+                    assert!((dinv[j] - inv).abs() <= 4.0 * f64::EPSILON * inv, "n {n} col {j}");
+                }
             }
         }
+        each_lanes!(check);
+    }
+
+    #[test]
+    fn cholesky_reports_the_failing_column() {
+        // Indefinite at column 5 of 9 (and 5 + 1 for the second column of a
+        // pair, the column the kernel leaves unscaled for the next step).
+        fn check<L: Lanes>(l: L) {
+            for bad in [5, 6, 8] {
+                let n = 9;
+                let mut h = spd(n, 42);
+                h[bad * n + bad] = -1.0;
+                let mut a = h.clone();
+                let err = cholesky_lanes(l, &mut a, n, n, |j| 100 + j, None).unwrap_err();
+                assert!(
+                    matches!(err, QpError::NotPositiveDefinite { index, .. } if index == 100 + bad),
+                    "bad {bad}: {err:?}"
+                );
+            }
+        }
+        each_lanes!(check);
     }
 }

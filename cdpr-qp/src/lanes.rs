@@ -1,0 +1,172 @@
+//! The vector width of the dense kernels, chosen at run time.
+//!
+//! Every kernel in [`linalg`](crate::linalg) is written once, generic over
+//! [`Lanes`], and entered through [`dispatch!`]: on an x86-64 CPU with
+//! AVX2 and FMA (nearly every one since 2013) it runs on [`Quads`], four
+//! rows per register and fused multiply-adds, compiled for those features
+//! by `pulp`'s safe `vectorize`; everywhere else on [`Pairs`], the portable
+//! SSE2 / NEON pairs of `wide`. The check is one cached load per kernel
+//! call, so a binary built for baseline x86-64 still runs the wide kernels.
+//!
+//! The two paths differ only in rounding (fused or separate multiply-add),
+//! which every tolerance of the crate already accounts for.
+
+use wide::f64x2;
+
+/// A SIMD register of `W` `f64` lanes and the arithmetic the kernels use.
+pub(crate) trait Lanes: Copy {
+    /// The register.
+    type V: Copy;
+    /// Number of lanes.
+    const W: usize;
+    fn zero(self) -> Self::V;
+    fn splat(self, x: f64) -> Self::V;
+    /// The first `W` elements of `s`.
+    fn load(self, s: &[f64]) -> Self::V;
+    /// Into the first `W` elements of `s`.
+    fn store(self, v: Self::V, s: &mut [f64]);
+    fn add(self, a: Self::V, b: Self::V) -> Self::V;
+    fn mul(self, a: Self::V, b: Self::V) -> Self::V;
+    /// `c + a b`, fused where the hardware has it.
+    fn mul_add(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
+    /// `c - a b`, fused where the hardware has it.
+    fn mul_sub_from(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
+    fn abs(self, a: Self::V) -> Self::V;
+    /// Sum of the lanes.
+    fn sum(self, a: Self::V) -> f64;
+}
+
+/// Two lanes through [`wide::f64x2`]: SSE2 on x86-64, NEON on aarch64,
+/// plain arrays elsewhere. Also the half-width tail of [`Quads`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Pairs;
+
+impl Lanes for Pairs {
+    type V = f64x2;
+    const W: usize = 2;
+    #[inline(always)]
+    fn zero(self) -> f64x2 {
+        f64x2::ZERO
+    }
+    #[inline(always)]
+    fn splat(self, x: f64) -> f64x2 {
+        f64x2::splat(x)
+    }
+    #[inline(always)]
+    fn load(self, s: &[f64]) -> f64x2 {
+        f64x2::new([s[0], s[1]])
+    }
+    #[inline(always)]
+    fn store(self, v: f64x2, s: &mut [f64]) {
+        s[..2].copy_from_slice(&v.to_array());
+    }
+    #[inline(always)]
+    fn add(self, a: f64x2, b: f64x2) -> f64x2 {
+        a + b
+    }
+    #[inline(always)]
+    fn mul(self, a: f64x2, b: f64x2) -> f64x2 {
+        a * b
+    }
+    #[inline(always)]
+    fn mul_add(self, a: f64x2, b: f64x2, c: f64x2) -> f64x2 {
+        // Not `wide`'s mul_add: without FMA in the build it is the same
+        // two operations, and with it, it would differ between call sites.
+        c + a * b
+    }
+    #[inline(always)]
+    fn mul_sub_from(self, a: f64x2, b: f64x2, c: f64x2) -> f64x2 {
+        c - a * b
+    }
+    #[inline(always)]
+    fn abs(self, a: f64x2) -> f64x2 {
+        a.abs()
+    }
+    #[inline(always)]
+    fn sum(self, a: f64x2) -> f64 {
+        let [x, y] = a.to_array();
+        x + y
+    }
+}
+
+/// Four lanes with fused multiply-add (x86-64 with AVX2 and FMA). Only
+/// obtainable from [`dispatch!`], which has checked the CPU.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Quads(pub(crate) pulp::x86::V3);
+
+#[cfg(target_arch = "x86_64")]
+impl Lanes for Quads {
+    type V = pulp::f64x4;
+    const W: usize = 4;
+    #[inline(always)]
+    fn zero(self) -> pulp::f64x4 {
+        self.0.splat_f64x4(0.0)
+    }
+    #[inline(always)]
+    fn splat(self, x: f64) -> pulp::f64x4 {
+        self.0.splat_f64x4(x)
+    }
+    #[inline(always)]
+    fn load(self, s: &[f64]) -> pulp::f64x4 {
+        // One bounds check and one unaligned vector load (building the
+        // struct field by field compiles to four scalar loads).
+        let a: [f64; 4] = s[..4].try_into().unwrap_or([0.0; 4]);
+        pulp::cast(a)
+    }
+    #[inline(always)]
+    fn store(self, v: pulp::f64x4, s: &mut [f64]) {
+        s[..4].copy_from_slice(&pulp::cast::<_, [f64; 4]>(v));
+    }
+    #[inline(always)]
+    fn add(self, a: pulp::f64x4, b: pulp::f64x4) -> pulp::f64x4 {
+        self.0.add_f64x4(a, b)
+    }
+    #[inline(always)]
+    fn mul(self, a: pulp::f64x4, b: pulp::f64x4) -> pulp::f64x4 {
+        self.0.mul_f64x4(a, b)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: pulp::f64x4, b: pulp::f64x4, c: pulp::f64x4) -> pulp::f64x4 {
+        self.0.mul_add_f64x4(a, b, c)
+    }
+    #[inline(always)]
+    fn mul_sub_from(self, a: pulp::f64x4, b: pulp::f64x4, c: pulp::f64x4) -> pulp::f64x4 {
+        self.0.negate_mul_add_f64x4(a, b, c)
+    }
+    #[inline(always)]
+    fn abs(self, a: pulp::f64x4) -> pulp::f64x4 {
+        self.0.abs_f64x4(a)
+    }
+    #[inline(always)]
+    fn sum(self, a: pulp::f64x4) -> f64 {
+        (a.0 + a.2) + (a.1 + a.3)
+    }
+}
+
+/// Runs `$body` with `$l` bound to the widest [`Lanes`] this CPU has,
+/// compiled for that CPU's features. `$body` must only call
+/// `#[inline(always)]` code for the features to reach it. Expands to an
+/// expression (the value of `$body`).
+macro_rules! dispatch {
+    (|$l:ident| $body:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        let wide = pulp::x86::V3::try_new();
+        #[cfg(not(target_arch = "x86_64"))]
+        let wide: Option<core::convert::Infallible> = None;
+        match wide {
+            #[cfg(target_arch = "x86_64")]
+            Some(v3) => v3.vectorize(|| {
+                let $l = $crate::lanes::Quads(v3);
+                $body
+            }),
+            #[cfg(not(target_arch = "x86_64"))]
+            Some(never) => match never {},
+            None => {
+                let $l = $crate::lanes::Pairs;
+                $body
+            }
+        }
+    }};
+}
+pub(crate) use dispatch;
