@@ -60,8 +60,8 @@ pub(crate) struct Core {
     pub(crate) n: usize,
     pub(crate) p: usize,
     pub(crate) settings: Settings,
-    /// `n x n`, column-major, leading dimension `n`: a copy of the caller's
-    /// matrix, of which only the lower triangle is ever read.
+    /// `n x n`, column-major, leading dimension `n`: the caller's lower
+    /// triangle, mirrored (the caller's strict upper triangle is never read).
     pub(crate) h: Vec<f64>,
     /// Row sums of `|H|`.
     habs: Vec<f64>,
@@ -142,8 +142,8 @@ impl Core {
 
     // ---------------------------------------------------------------- data
 
-    /// Copies `H` and checks its lower triangle (the caller's strict upper
-    /// triangle is copied with it but never read). The factor is kept when
+    /// Copies the lower triangle of `H`, mirrored, and checks it (the
+    /// caller's strict upper triangle is never read). The factor is kept when
     /// the lower triangle is bit-identical to the stored one: comparing is
     /// far cheaper than factoring.
     pub(crate) fn load_h(&mut self, h: &[f64], n: usize) -> Result<(), QpError> {
@@ -158,8 +158,7 @@ impl Core {
         // Row sums of |H| for the tolerances; a NaN or inf makes one of them
         // non-finite, and the first such entry of the caller's lower triangle
         // is reported.
-        self.h[..n * n].copy_from_slice(h);
-        linalg::symv_lower::<true>(&self.h, n, &[], &[], &mut self.habs);
+        linalg::copy_mirrored(&mut self.h, h, n, &mut self.habs);
         if !self.habs[..n].iter().all(|v| v.is_finite()) {
             for j in 0..n {
                 let src = &h[j * n + j..j * n + n];
@@ -351,7 +350,7 @@ impl Core {
     /// equality residual `r = b - A x`.
     fn refresh(&mut self) {
         let (n, p) = (self.n, self.p);
-        linalg::symv_lower::<false>(&self.h, n, &self.x, &self.d, &mut self.g);
+        linalg::gemv(&self.h, n, &self.x, &self.d, &mut self.g);
         self.res[..n].copy_from_slice(&self.g[..n]);
         self.scales();
         if p > 0 {

@@ -34,6 +34,24 @@ pub(crate) trait Lanes: Copy {
     fn abs(self, a: Self::V) -> Self::V;
     /// Sum of the lanes.
     fn sum(self, a: Self::V) -> f64;
+    /// Copies the `W x W` block at the start of `src` (column-major,
+    /// leading dimension `ld`) to the start of `lower`, and its transpose to
+    /// the start of `upper` (same leading dimension); adds the block's row
+    /// sums of absolute values to `sums_lower` and its column sums to
+    /// `sums_upper`.
+    fn mirror_block(
+        self,
+        src: &[f64],
+        ld: usize,
+        blocks: (&mut [f64], &mut [f64]),
+        sums_lower: &mut Self::V,
+        sums_upper: &mut Self::V,
+    );
+    /// Copies the lower triangle of the `W x W` diagonal block at the start
+    /// of `src` to the start of `dst`, mirrored (the block's strict upper
+    /// triangle in `src` is not used), and adds its row sums of absolute
+    /// values to `sums`.
+    fn mirror_diagonal_block(self, src: &[f64], ld: usize, dst: &mut [f64], sums: &mut Self::V);
 }
 
 /// Two lanes through [`wide::f64x2`]: SSE2 on x86-64, NEON on aarch64,
@@ -86,6 +104,33 @@ impl Lanes for Pairs {
     fn sum(self, a: f64x2) -> f64 {
         let [x, y] = a.to_array();
         x + y
+    }
+    #[inline(always)]
+    fn mirror_block(
+        self,
+        src: &[f64],
+        ld: usize,
+        blocks: (&mut [f64], &mut [f64]),
+        sums_lower: &mut f64x2,
+        sums_upper: &mut f64x2,
+    ) {
+        let (lower, upper) = blocks;
+        let (a, b) = (self.load(&src[..2]), self.load(&src[ld..ld + 2]));
+        let ([a0, a1], [b0, b1]) = (a.to_array(), b.to_array());
+        let (ra, rb) = (f64x2::new([a0, b0]), f64x2::new([a1, b1]));
+        self.store(a, &mut lower[..2]);
+        self.store(b, &mut lower[ld..ld + 2]);
+        self.store(ra, &mut upper[..2]);
+        self.store(rb, &mut upper[ld..ld + 2]);
+        *sums_lower += a.abs() + b.abs();
+        *sums_upper += ra.abs() + rb.abs();
+    }
+    #[inline(always)]
+    fn mirror_diagonal_block(self, src: &[f64], ld: usize, dst: &mut [f64], sums: &mut f64x2) {
+        let (x00, x10, x11) = (src[0], src[1], src[ld + 1]);
+        dst[..2].copy_from_slice(&[x00, x10]);
+        dst[ld..ld + 2].copy_from_slice(&[x10, x11]);
+        *sums += f64x2::new([x00.abs() + x10.abs(), x10.abs() + x11.abs()]);
     }
 }
 
@@ -141,6 +186,98 @@ impl Lanes for Quads {
     #[inline(always)]
     fn sum(self, a: pulp::f64x4) -> f64 {
         (a.0 + a.2) + (a.1 + a.3)
+    }
+    #[inline(always)]
+    fn mirror_block(
+        self,
+        src: &[f64],
+        ld: usize,
+        blocks: (&mut [f64], &mut [f64]),
+        sums_lower: &mut pulp::f64x4,
+        sums_upper: &mut pulp::f64x4,
+    ) {
+        let (lower, upper) = blocks;
+        // Exact windows, so that the four offsets need no further checks.
+        let span = 3 * ld + 4;
+        let (src, lower, upper) = (&src[..span], &mut lower[..span], &mut upper[..span]);
+        let cols = self.load_block(src, ld);
+        let rows = self.transpose(cols);
+        let (mut sl, mut su) = (*sums_lower, *sums_upper);
+        for c in 0..4 {
+            self.store(cols[c], &mut lower[c * ld..c * ld + 4]);
+            self.store(rows[c], &mut upper[c * ld..c * ld + 4]);
+            sl = self.add(sl, self.abs(cols[c]));
+            su = self.add(su, self.abs(rows[c]));
+        }
+        (*sums_lower, *sums_upper) = (sl, su);
+    }
+    #[inline(always)]
+    fn mirror_diagonal_block(
+        self,
+        src: &[f64],
+        ld: usize,
+        dst: &mut [f64],
+        sums: &mut pulp::f64x4,
+    ) {
+        use core::arch::x86_64::__m256d;
+        let span = 3 * ld + 4;
+        let (src, dst) = (&src[..span], &mut dst[..span]);
+        let cols = self.load_block(src, ld);
+        let rows = self.transpose(cols);
+        // Column c of the symmetric block: rows below c from the column,
+        // rows above from row c (the transposed column).
+        let avx = self.0.avx;
+        let blend = |c: usize| -> pulp::f64x4 {
+            let (a, r): (__m256d, __m256d) = (pulp::cast(cols[c]), pulp::cast(rows[c]));
+            pulp::cast(match c {
+                1 => avx._mm256_blend_pd::<0b0001>(a, r),
+                2 => avx._mm256_blend_pd::<0b0011>(a, r),
+                _ => avx._mm256_blend_pd::<0b0111>(a, r),
+            })
+        };
+        let sym = [cols[0], blend(1), blend(2), blend(3)];
+        let mut s = *sums;
+        for c in 0..4 {
+            self.store(sym[c], &mut dst[c * ld..c * ld + 4]);
+            s = self.add(s, self.abs(sym[c]));
+        }
+        *sums = s;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Quads {
+    /// The four columns of the 4 x 4 block at the start of `src`.
+    #[inline(always)]
+    fn load_block(self, src: &[f64], ld: usize) -> [pulp::f64x4; 4] {
+        let src = &src[..3 * ld + 4];
+        [
+            self.load(&src[..4]),
+            self.load(&src[ld..ld + 4]),
+            self.load(&src[2 * ld..2 * ld + 4]),
+            self.load(&src[3 * ld..3 * ld + 4]),
+        ]
+    }
+
+    /// The rows of a 4 x 4 block given by its columns (two rounds of
+    /// shuffles).
+    #[inline(always)]
+    fn transpose(self, cols: [pulp::f64x4; 4]) -> [pulp::f64x4; 4] {
+        use core::arch::x86_64::__m256d;
+        let avx = self.0.avx;
+        let [a0, a1, a2, a3]: [__m256d; 4] =
+            [pulp::cast(cols[0]), pulp::cast(cols[1]), pulp::cast(cols[2]), pulp::cast(cols[3])];
+        // a_c = (x_0c, x_1c, x_2c, x_3c)
+        let t0 = avx._mm256_unpacklo_pd(a0, a1); // x00 x01 x20 x21
+        let t1 = avx._mm256_unpackhi_pd(a0, a1); // x10 x11 x30 x31
+        let t2 = avx._mm256_unpacklo_pd(a2, a3); // x02 x03 x22 x23
+        let t3 = avx._mm256_unpackhi_pd(a2, a3); // x12 x13 x32 x33
+        [
+            pulp::cast(avx._mm256_permute2f128_pd::<0x20>(t0, t2)),
+            pulp::cast(avx._mm256_permute2f128_pd::<0x20>(t1, t3)),
+            pulp::cast(avx._mm256_permute2f128_pd::<0x31>(t0, t2)),
+            pulp::cast(avx._mm256_permute2f128_pd::<0x31>(t1, t3)),
+        ]
     }
 }
 

@@ -341,145 +341,136 @@ fn pair(s: &[f64]) -> f64x2 {
     f64x2::new([s[0], s[1]])
 }
 
-/// `y = d + H x`, or with `ABS` the row sums `y = |H| 1` (`x` and `d` are
-/// then not read), for a symmetric `H` of which only the lower triangle of
-/// the column-major `n x n` `h` is read.
+/// Copies the lower triangle of the column-major `n x n` `src` into `dst`,
+/// mirrored into `dst`'s strict upper triangle (the caller's strict upper
+/// triangle is never read), and sets `sums` to the row sums of `|H|`. The
+/// products with `H` then run down whole contiguous columns.
 ///
-/// One pass down the lower triangle, four columns at a time: each register
-/// of rows below the diagonal block is loaded once and feeds both the dot
-/// products of the four columns (rows `j..j + 4` of the result, by symmetry)
-/// and the update of its own rows. Rows are the lanes (the auto-vectoriser
-/// would pair columns and pay for transposes), and the indexed loop over
-/// equal-length slices carries no bounds checks.
-pub(crate) fn symv_lower<const ABS: bool>(
-    h: &[f64],
-    n: usize,
-    x: &[f64],
-    d: &[f64],
-    y: &mut [f64],
-) {
-    dispatch!(|l| symv_lower_lanes::<_, ABS>(l, h, n, x, d, y))
+/// By `W x W` blocks: each block below the diagonal is loaded once and
+/// stored twice, as it is and transposed in registers, and its absolute
+/// values are summed on the way; the last `n mod W` rows and columns
+/// element by element.
+pub(crate) fn copy_mirrored(dst: &mut [f64], src: &[f64], n: usize, sums: &mut [f64]) {
+    dispatch!(|l| copy_mirrored_lanes(l, dst, src, n, sums))
 }
 
 #[inline(always)]
-fn symv_lower_lanes<L: Lanes, const ABS: bool>(
-    l: L,
-    h: &[f64],
-    n: usize,
-    x: &[f64],
-    d: &[f64],
-    y: &mut [f64],
-) {
-    let (h, y) = (&h[..n * n], &mut y[..n]);
-    if ABS {
-        y.fill(0.0);
-    } else {
-        y.copy_from_slice(&d[..n]);
+fn copy_mirrored_lanes<L: Lanes>(l: L, dst: &mut [f64], src: &[f64], n: usize, sums: &mut [f64]) {
+    let (dst, src, sums) = (&mut dst[..n * n], &src[..n * n], &mut sums[..n]);
+    let w = L::W;
+    let full = n - n % w;
+    sums.fill(0.0);
+    let mut jb = 0;
+    while jb < full {
+        let mut sums_j = l.zero();
+        l.mirror_diagonal_block(&src[jb * n + jb..], n, &mut dst[jb * n + jb..], &mut sums_j);
+        let mut ib = jb + w;
+        while ib < full {
+            let mut sums_i = l.load(&sums[ib..ib + w]);
+            let (left, right) = dst.split_at_mut(ib * n + jb);
+            let blocks = (&mut left[jb * n + ib..], right);
+            l.mirror_block(&src[jb * n + ib..], n, blocks, &mut sums_i, &mut sums_j);
+            l.store(sums_i, &mut sums[ib..ib + w]);
+            ib += w;
+        }
+        let sums_jb = &mut sums[jb..jb + w];
+        l.store(l.add(l.load(sums_jb), sums_j), sums_jb);
+        jb += w;
     }
-    let m = |v: f64| if ABS { v.abs() } else { v };
-    let xs = |i: usize| if ABS { 1.0 } else { x[i] };
-    let mut j = 0;
-    while j + 4 <= n {
-        let col = |c: usize| &h[(j + c) * n..(j + c) * n + n];
-        let (c0, c1, c2, c3) = (col(0), col(1), col(2), col(3));
-        let xj = [xs(j), xs(j + 1), xs(j + 2), xs(j + 3)];
-        let x_top = [xj[0], xj[1]];
-        let x_bot = [xj[2], xj[3]];
-        // The 4 x 4 diagonal block [[A, B^T], [B, C]]: A and C are 2 x 2
-        // symmetric (three stored elements each), B is the full 2 x 2
-        // block below A, one pair per column.
-        let sym2 = |cl: &[f64], cr: &[f64], at: usize, xv: [f64; 2]| {
-            let (a00, a10, a11) = (m(cl[at]), m(cl[at + 1]), m(cr[at + 1]));
-            [a00 * xv[0] + a10 * xv[1], a10 * xv[0] + a11 * xv[1]]
-        };
-        let top = sym2(c0, c1, j, x_top);
-        let bot = sym2(c2, c3, j + 2, x_bot);
-        let mv = |v: f64x2| if ABS { v.abs() } else { v };
-        let (q0, q1) = (mv(pair(&c0[j + 2..])), mv(pair(&c1[j + 2..])));
-        let xb = if ABS { f64x2::splat(1.0) } else { f64x2::new(x_bot) };
-        let mut acc2 = [q0 * xb, q1 * xb, f64x2::ZERO, f64x2::ZERO];
-        let bx = (q0 * f64x2::splat(xj[0]) + q1 * f64x2::splat(xj[1])).to_array();
-        let mut own = [top[0], top[1], bot[0] + bx[0], bot[1] + bx[1]];
-        let below = j + 4;
-        let (head, tail) = y.split_at_mut(below);
-        // Every slice below has length `len`, so the indexed loop needs no
-        // bounds checks and no chunk iterators to set up.
-        let len = n - below;
-        let cols = [&c0[below..], &c1[below..], &c2[below..], &c3[below..]];
-        // With ABS, `x` may be empty and is not read; any slice of the
-        // right length stands in.
-        let x_rows = if ABS { cols[0] } else { &x[below..n] };
-        let tail = &mut tail[..len];
-        let mut acc = [l.zero(); 4];
-        let mut i = 0;
-        while i + L::W <= len {
-            symv_rows::<L, ABS>(l, cols, x_rows, xj, tail, i, &mut acc);
-            i += L::W;
-        }
-        if L::W > 2 && i + 2 <= len {
-            symv_rows::<Pairs, ABS>(Pairs, cols, x_rows, xj, tail, i, &mut acc2);
-            i += 2;
-        }
-        if i < len {
-            for (c, cc) in cols.into_iter().enumerate() {
-                let v = m(cc[i]);
-                own[c] += v * if ABS { 1.0 } else { x_rows[i] };
-                tail[i] += v * xj[c];
-            }
-        }
-        for c in 0..4 {
-            head[j + c] += own[c] + (Pairs.sum(acc2[c]) + l.sum(acc[c]));
-        }
-        j += 4;
-    }
-    // The last n mod 4 columns: a triangle of at most six elements.
-    for c in j..n {
-        for r in c..n {
-            let v = m(h[c * n + r]);
-            y[r] += v * xs(c);
+    // The last n mod W rows (below the blocks) and the trailing triangle.
+    for c in 0..n {
+        for r in full.max(c)..n {
+            let v = src[c * n + r];
+            dst[c * n + r] = v;
+            dst[r * n + c] = v;
+            sums[r] += v.abs();
             if r != c {
-                y[c] += v * xs(r);
+                sums[c] += v.abs();
             }
         }
     }
 }
 
-/// One register of rows `i..i + W` below the diagonal block of four
-/// columns `cols` (element `x_j` of each in `xj`): adds their products with
-/// `x_rows` into the columns' accumulators `acc`, and their products with
-/// `xj` into `y_rows`. With `ABS`, absolute values and `x = 1`.
+/// `y = d + H x` for a full (mirrored) column-major `n x n` `H`.
+///
+/// Rows in blocks of four, two and one registers (then a pair and a last
+/// row), each block held in registers while the columns stream past; even
+/// and odd columns go to separate accumulators, so that consecutive
+/// multiply-adds do not wait on each other.
+pub(crate) fn gemv(h: &[f64], n: usize, x: &[f64], d: &[f64], y: &mut [f64]) {
+    dispatch!(|l| gemv_lanes(l, h, n, x, d, y))
+}
+
 #[inline(always)]
-fn symv_rows<L: Lanes, const ABS: bool>(
+fn gemv_lanes<L: Lanes>(l: L, h: &[f64], n: usize, x: &[f64], d: &[f64], y: &mut [f64]) {
+    let (h, x, d, y) = (&h[..n * n], &x[..n], &d[..n], &mut y[..n]);
+    let w = L::W;
+    let mut r = 0;
+    while r + 4 * w <= n {
+        gemv_block::<L, 4>(l, (h, n, x, d), y, r);
+        r += 4 * w;
+    }
+    if r + 2 * w <= n {
+        gemv_block::<L, 2>(l, (h, n, x, d), y, r);
+        r += 2 * w;
+    }
+    if r + w <= n {
+        gemv_block::<L, 1>(l, (h, n, x, d), y, r);
+        r += w;
+    }
+    if w > 2 && r + 2 <= n {
+        gemv_block::<Pairs, 1>(Pairs, (h, n, x, d), y, r);
+        r += 2;
+    }
+    if r < n {
+        let mut t = d[r];
+        let mut off = r;
+        for &xj in x {
+            t += h[off] * xj;
+            off += n;
+        }
+        y[r] = t;
+    }
+}
+
+/// Rows `r .. r + P W` of [`gemv`]; `problem = (h, n, x, d)`.
+#[inline(always)]
+fn gemv_block<L: Lanes, const P: usize>(
     l: L,
-    cols: [&[f64]; 4],
-    x_rows: &[f64],
-    xj: [f64; 4],
-    y_rows: &mut [f64],
-    i: usize,
-    acc: &mut [L::V; 4],
+    problem: (&[f64], usize, &[f64], &[f64]),
+    y: &mut [f64],
+    r: usize,
 ) {
-    // No array `map`: a closure the compiler declines to inline would run
-    // without the dispatched CPU features.
-    let mut p = [l.zero(); 4];
-    for c in 0..4 {
-        let v = l.load(&cols[c][i..]);
-        p[c] = if ABS { l.abs(v) } else { v };
-    }
-    let yv = &mut y_rows[i..];
-    let mut t = l.load(yv);
-    if ABS {
-        for c in 0..4 {
-            acc[c] = l.add(acc[c], p[c]);
-        }
-        t = l.add(t, l.add(l.add(p[0], p[1]), l.add(p[2], p[3])));
-    } else {
-        let xv = l.load(&x_rows[i..]);
-        for c in 0..4 {
-            acc[c] = l.mul_add(p[c], xv, acc[c]);
-            t = l.mul_add(p[c], l.splat(xj[c]), t);
+    /// Adds column `col` (the block's rows) times `xj` into `acc`.
+    #[inline(always)]
+    fn column<L: Lanes, const P: usize>(l: L, col: &[f64], xj: f64, acc: &mut [L::V; P]) {
+        let xv = l.splat(xj);
+        for q in 0..P {
+            acc[q] = l.mul_add(l.load(&col[q * L::W..]), xv, acc[q]);
         }
     }
-    l.store(t, yv);
+    let (h, n, x, d) = problem;
+    let w = L::W;
+    let rows = P * w;
+    let mut even = [l.zero(); P];
+    let mut odd = [l.zero(); P];
+    for q in 0..P {
+        even[q] = l.load(&d[r + q * w..]);
+    }
+    let mut off = r;
+    let mut j = 0;
+    while j + 2 <= n {
+        column::<L, P>(l, &h[off..off + rows], x[j], &mut even);
+        column::<L, P>(l, &h[off + n..off + n + rows], x[j + 1], &mut odd);
+        off += 2 * n;
+        j += 2;
+    }
+    if j < n {
+        column::<L, P>(l, &h[off..off + rows], x[j], &mut even);
+    }
+    for q in 0..P {
+        l.store(l.add(even[q], odd[q]), &mut y[r + q * w..]);
+    }
 }
 
 /// `H_ij` of a symmetric matrix stored as its lower triangle.
@@ -927,7 +918,7 @@ mod tests {
     }
 
     #[test]
-    fn symmetric_product_matches_naive() {
+    fn mirrored_product_matches_naive() {
         fn check<L: Lanes>(l: L) {
             for n in (1..=14).chain([23, 24, 25]) {
                 let full = spd(n, 7 * n as u64);
@@ -938,17 +929,20 @@ mod tests {
                         h[j * n + i] = f64::NAN;
                     }
                 }
+                let mut m = alloc::vec![f64::NAN; n * n];
+                let mut sums = alloc::vec![f64::NAN; n];
+                copy_mirrored_lanes(l, &mut m, &h, n, &mut sums);
+                assert_eq!(m, full, "n {n}: mirrored copy");
                 let x: Vec<f64> = (0..n).map(|i| 1.0 - 0.25 * i as f64).collect();
                 let d: Vec<f64> = (0..n).map(|i| -(i as f64)).collect();
-                let (mut y, mut ya) = (alloc::vec![f64::NAN; n], alloc::vec![f64::NAN; n]);
-                symv_lower_lanes::<L, false>(l, &h, n, &x, &d, &mut y);
-                symv_lower_lanes::<L, true>(l, &h, n, &[], &[], &mut ya);
+                let mut y = alloc::vec![f64::NAN; n];
+                gemv_lanes(l, &m, n, &x, &d, &mut y);
                 for i in 0..n {
                     let row = |j: usize| full[j * n + i];
                     let want: f64 = d[i] + (0..n).map(|j| row(j) * x[j]).sum::<f64>();
                     let want_abs: f64 = (0..n).map(|j| row(j).abs()).sum();
                     assert!((y[i] - want).abs() <= 1e-12 * (1.0 + want.abs()), "n {n} i {i}");
-                    assert!((ya[i] - want_abs).abs() <= 1e-13 * want_abs, "n {n} i {i}");
+                    assert!((sums[i] - want_abs).abs() <= 1e-13 * want_abs, "n {n} i {i}");
                 }
             }
         }
