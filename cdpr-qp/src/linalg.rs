@@ -204,22 +204,20 @@ fn update_block<L: Lanes, const P: usize>(
     col_a: &mut [f64],
     col_b: &mut [f64],
 ) {
-    /// The terms of one finished column `ck` (sliced from row `j`), its
-    /// broadcasts multiplied by `s`.
+    /// The terms of one finished column: its rows `j` and `j + 1` (the
+    /// broadcasts, times `s`) and its rows of the block, `v`.
     #[inline(always)]
     fn term<L: Lanes, const P: usize>(
         l: L,
-        ck: &[f64],
-        s: f64,
-        r: usize,
+        (a, b, s): (f64, f64, f64),
+        v: &[f64],
         ta: &mut [L::V; P],
         tb: &mut [L::V; P],
     ) {
         let w = L::W;
-        let (la, lb) = (l.splat(ck[0] * s), l.splat(ck[1] * s));
-        let v = &ck[r..r + P * w];
+        let (la, lb) = (l.splat(a * s), l.splat(b * s));
         for q in 0..P {
-            let vq = l.load(&v[q * w..]);
+            let vq = l.load(&v[q * w..q * w + w]);
             ta[q] = l.mul_sub_from(la, vq, ta[q]);
             tb[q] = l.mul_sub_from(lb, vq, tb[q]);
         }
@@ -233,13 +231,16 @@ fn update_block<L: Lanes, const P: usize>(
         ta[q] = l.load(&rows_a[q * w..]);
         tb[q] = l.load(&rows_b[q * w..]);
     }
-    let mut off = j;
-    for _ in 1..j {
-        term::<L, P>(l, &done[off..off + m], 1.0, r, &mut ta, &mut tb);
-        off += ld;
-    }
     if j > 0 {
-        term::<L, P>(l, &done[off..off + m], dp_last, r, &mut ta, &mut tb);
+        // Rows j, j + 1 and the block's rows of every finished column: one
+        // check here instead of one per column.
+        let (lo, hi) = (j + r, j + r + P * w);
+        assert!(hi <= ld && j + 1 < ld && j + m <= ld);
+        let (before, last) = done.split_at((j - 1) * ld);
+        for col in before.chunks_exact(ld) {
+            term::<L, P>(l, (col[j], col[j + 1], 1.0), &col[lo..hi], &mut ta, &mut tb);
+        }
+        term::<L, P>(l, (last[j], last[j + 1], dp_last), &last[lo..hi], &mut ta, &mut tb);
     }
     for q in 0..P {
         l.store(ta[q], &mut rows_a[q * w..]);
