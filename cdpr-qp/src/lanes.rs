@@ -282,9 +282,13 @@ impl Quads {
 }
 
 /// Runs `$body` with `$l` bound to the widest [`Lanes`] this CPU has,
-/// compiled for that CPU's features. `$body` must only call
-/// `#[inline(always)]` code for the features to reach it. Expands to an
-/// expression (the value of `$body`).
+/// compiled for that CPU's features. Expands to an expression (the value of
+/// `$body`).
+///
+/// The features reach only code inlined into `pulp`'s `vectorize`: so the
+/// closure is `#[inline(always)]` (a large kernel body once made LLVM keep
+/// it out of line, and every intrinsic then ran as a function call), and
+/// `$body` must only call `#[inline(always)]` code.
 macro_rules! dispatch {
     (|$l:ident| $body:expr) => {{
         #[cfg(target_arch = "x86_64")]
@@ -293,10 +297,13 @@ macro_rules! dispatch {
         let wide: Option<core::convert::Infallible> = None;
         match wide {
             #[cfg(target_arch = "x86_64")]
-            Some(v3) => v3.vectorize(|| {
-                let $l = $crate::lanes::Quads(v3);
-                $body
-            }),
+            Some(v3) => v3.vectorize(
+                #[inline(always)]
+                || {
+                    let $l = $crate::lanes::Quads(v3);
+                    $body
+                },
+            ),
             #[cfg(not(target_arch = "x86_64"))]
             Some(never) => match never {},
             None => {
