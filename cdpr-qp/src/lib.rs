@@ -78,9 +78,19 @@
 //! * **Warm starts** ([`WarmStart`]): from the previous solution, a point, or
 //!   a working set. In an MPC the active set changes little between periods,
 //!   so a solve is usually one factorisation of `H_FF` and two or three
-//!   triangular solves, plus two products with `H` (one pass each over its
-//!   lower triangle): the gradient for the first step, and the gradient at
-//!   the working-set minimiser that certifies it and prices the bounds.
+//!   triangular solves, plus two products with `H`: the gradient for the
+//!   first step, and the gradient at the working-set minimiser that
+//!   certifies it and prices the bounds. Loading `H` copies its lower
+//!   triangle mirrored, so that the products run down whole columns.
+//!
+//! # Kernels
+//!
+//! The dense kernels (Cholesky, triangular solves, products with `H`) are
+//! written once over a SIMD register width chosen at run time: four lanes
+//! with fused multiply-adds on x86-64 CPUs with AVX2 and FMA, through
+//! `pulp`'s safe feature dispatch, and two lanes (`wide`: SSE2, NEON)
+//! everywhere else. A baseline x86-64 build therefore uses AVX2 where the
+//! CPU has it. The two paths differ only in rounding.
 //!
 //! # The paper's method ([`Method::Paper`])
 //!
