@@ -122,8 +122,8 @@ impl Lanes for Pairs {
         self.store(b, &mut lower[ld..ld + 2]);
         self.store(ra, &mut upper[..2]);
         self.store(rb, &mut upper[ld..ld + 2]);
-        *sums_lower += a.abs() + b.abs();
-        *sums_upper += ra.abs() + rb.abs();
+        *sums_lower += self.abs(a) + self.abs(b);
+        *sums_upper += self.abs(ra) + self.abs(rb);
     }
     #[inline(always)]
     fn mirror_diagonal_block(self, src: &[f64], ld: usize, dst: &mut [f64], sums: &mut f64x2) {
