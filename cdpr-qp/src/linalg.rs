@@ -274,20 +274,24 @@ fn check_pivot(pivot: f64, n: usize, diag: f64, index: impl Fn() -> usize) -> Re
 #[inline(always)]
 fn scale_in_place<L: Lanes>(l: L, s: &mut [f64], k: f64) {
     let len = s.len();
-    let kv = l.splat(k);
     let mut i = 0;
     while i + L::W <= len {
-        l.store(l.mul(l.load(&s[i..]), kv), &mut s[i..]);
+        scale_rows(l, s, i, k);
         i += L::W;
     }
     if L::W > 2 && i + 2 <= len {
-        let t = &mut s[i..i + 2];
-        t.copy_from_slice(&(pair(t) * f64x2::splat(k)).to_array());
+        scale_rows(Pairs, s, i, k);
         i += 2;
     }
     if i < len {
         s[i] *= k;
     }
+}
+
+/// `s[i..i + W] *= k`.
+#[inline(always)]
+fn scale_rows<L: Lanes>(l: L, s: &mut [f64], i: usize, k: f64) {
+    l.store(l.mul(l.load(&s[i..]), l.splat(k)), &mut s[i..]);
 }
 
 /// Solves `L w = v` in place (`v` becomes `w`), `L` lower triangular `n x n`.
@@ -334,12 +338,6 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
         t += x * y;
     }
     t
-}
-
-/// Two consecutive elements as one SSE2 register.
-#[inline(always)]
-fn pair(s: &[f64]) -> f64x2 {
-    f64x2::new([s[0], s[1]])
 }
 
 /// Copies the lower triangle of the column-major `n x n` `src` into `dst`,
