@@ -54,6 +54,8 @@ fn simulate_json_has_the_summary_fields() {
     assert_eq!(summary["runs"][0]["scenario"], "payload");
     assert!(out_dir.join("payload_mpc.csv").exists());
     assert!(out_dir.join("payload_mpc_pose.svg").exists());
+    // About 20 MB of records and figures: left behind, every run would add them to the disk.
+    let _ = std::fs::remove_dir_all(&out_dir);
 }
 
 #[test]

@@ -90,6 +90,7 @@ fn scenario_files_round_trip_and_reject_bad_numbers() {
     let err = Scenario::load(&path).unwrap_err();
     assert!(err.contains("tension_min < tension_max"), "{err}");
     assert!(Scenario::from_spec("no-such-scenario").unwrap_err().contains("unknown scenario"));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn short_scenario(target: [f64; 3], limits: (f64, f64)) -> Scenario {
