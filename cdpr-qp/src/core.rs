@@ -335,11 +335,16 @@ impl Core {
         Ok(())
     }
 
-    /// Brings the factor to the current free set.
+    /// Brings the factor to the current free set. The gradient is refreshed
+    /// first, so that a refactorisation also forward-solves it on the way
+    /// and the first step needs only the backward solve.
     pub(crate) fn sync_factor(&mut self) -> Result<(), QpError> {
-        let state = &self.state;
-        let r =
-            self.factor.sync(&self.h, self.n, |i| state[i] == BoundState::Free, self.factor_valid);
+        if !self.fresh {
+            self.refresh();
+        }
+        let (state, g) = (&self.state, &self.g[..self.n]);
+        let is_free = |i| state[i] == BoundState::Free;
+        let r = self.factor.sync(&self.h, self.n, is_free, self.factor_valid, Some(g));
         self.factor_valid = r.is_ok();
         r
     }
@@ -351,6 +356,7 @@ impl Core {
     fn refresh(&mut self) {
         let (n, p) = (self.n, self.p);
         linalg::gemv(&self.h, n, &self.x, &self.d, &mut self.g);
+        self.factor.forget_rhs();
         self.res[..n].copy_from_slice(&self.g[..n]);
         self.scales();
         if p > 0 {
@@ -413,19 +419,29 @@ impl Core {
         let f = self.factor.dim();
         let p = self.p;
         if p == 0 {
-            for (k, &i) in self.factor.order().iter().enumerate() {
-                self.step[k] = -self.res[i];
+            // res = g here unless a step has shrunk it, which also changed
+            // the factor and so used up the forward-solved gradient.
+            let step = &mut self.step[..f];
+            if self.factor.take_forward_rhs(step) {
+                step.iter_mut().for_each(|t| *t = -*t);
+                self.factor.solve_lt_in_place(step);
+            } else {
+                for (t, &i) in step.iter_mut().zip(self.factor.order()) {
+                    *t = -self.res[i];
+                }
+                self.factor.solve_in_place(step);
             }
-            self.factor.solve_in_place(&mut self.step[..f]);
             self.fresh = false;
             return Ok(());
         }
         let (ldm, ldp) = (self.cap_n, self.cap_p);
         // u = L^{-1} g_F ; M = L^{-1} A_F^T
-        for (k, &i) in self.factor.order().iter().enumerate() {
-            self.u[k] = self.g[i];
+        if !self.factor.take_forward_rhs(&mut self.u[..f]) {
+            for (k, &i) in self.factor.order().iter().enumerate() {
+                self.u[k] = self.g[i];
+            }
+            self.factor.solve_l_in_place(&mut self.u[..f]);
         }
-        self.factor.solve_l_in_place(&mut self.u[..f]);
         for c in 0..p {
             let col = &mut self.m[c * ldm..c * ldm + f];
             for (k, &i) in self.factor.order().iter().enumerate() {
@@ -443,7 +459,7 @@ impl Core {
             self.y[c] = self.r[c] + dot(mc, &self.u[..f]);
         }
         if let Err(QpError::NotPositiveDefinite { index, .. }) =
-            linalg::cholesky_mapped(&mut self.schur, p, ldp, |k| k, None)
+            linalg::cholesky_mapped(&mut self.schur, p, p, ldp, |k| k, None)
         {
             return Err(QpError::RankDeficient { row: index });
         }
@@ -533,10 +549,12 @@ impl Core {
         budget: usize,
     ) -> Result<Status, QpError> {
         self.lock_gen = self.lock_gen.wrapping_add(1);
-        // One pass over the lower triangle gives the whole gradient, so the
-        // first step already starts from the exact one.
+        // The gradient is exact here (refreshed before the factor was
+        // brought up to date, or now), so the first step starts from it.
         let mut exact = true;
-        self.refresh();
+        if !self.fresh {
+            self.refresh();
+        }
         let mut refines = 0usize;
         loop {
             if exact && (refines > self.settings.max_refine || self.is_stationary()) {
@@ -618,9 +636,9 @@ impl Core {
         let n = self.n;
         let tk = self.tol_k();
         for seen in 0..self.settings.paper_max_iter {
+            // Refreshes the gradient; free-block solve (eq. 12) with
+            // iterative refinement.
             self.sync_factor()?;
-            // Free-block solve (eq. 12) with iterative refinement.
-            self.refresh();
             for _ in 0..=self.settings.max_refine {
                 if self.is_stationary() {
                     break;

@@ -59,10 +59,14 @@ fn pivot_floor(n: usize, diag: f64) -> f64 {
 /// assert!((a[3] - 2f64.sqrt()).abs() < 1e-15);
 /// ```
 pub fn cholesky_in_place(a: &mut [f64], n: usize, ld: usize) -> Result<(), QpError> {
-    cholesky_mapped(a, n, ld, |j| j, None)
+    cholesky_mapped(a, n, n, ld, |j| j, None)
 }
 
-/// [`cholesky_in_place`] reporting pivot failures through `index_of(column)`.
+/// [`cholesky_in_place`] of the leading `cols x cols` block, reporting pivot
+/// failures through `index_of(column)`. Rows `cols .. rows` below it (a
+/// lower trapezoid) are carried along: each becomes the forward solve
+/// `L^{-1} b` of the row `b^T` it held, at the price of one more row per
+/// column update instead of a separate solve whose steps wait on each other.
 ///
 /// Left-looking, two target columns at a time, their rows in blocks of
 /// four, two and one registers (then a pair and one last row): a block of
@@ -79,24 +83,25 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize, ld: usize) -> Result<(), QpErr
 /// it).
 pub(crate) fn cholesky_mapped(
     a: &mut [f64],
-    n: usize,
+    rows: usize,
+    cols: usize,
     ld: usize,
     index_of: impl Fn(usize) -> usize,
     dinv: Option<&mut [f64]>,
 ) -> Result<(), QpError> {
-    dispatch!(|l| cholesky_lanes(l, a, n, ld, index_of, dinv))
+    dispatch!(|l| cholesky_lanes(l, a, (rows, cols), ld, index_of, dinv))
 }
 
 #[inline(always)]
 fn cholesky_lanes<L: Lanes>(
     l: L,
     a: &mut [f64],
-    n: usize,
+    (n, cols): (usize, usize),
     ld: usize,
     index_of: impl Fn(usize) -> usize,
     mut dinv: Option<&mut [f64]>,
 ) -> Result<(), QpError> {
-    assert!(ld >= n && a.len() >= ld * n.saturating_sub(1) + n);
+    assert!(cols <= n && ld >= n && a.len() >= ld * cols.saturating_sub(1) + n);
     // Each column's 1 / l_jj falls out of its scaling; keep it if asked.
     let mut keep = |j: usize, inv: f64| {
         if let Some(d) = dinv.as_deref_mut() {
@@ -107,10 +112,10 @@ fn cholesky_lanes<L: Lanes>(
     // 1 / p of column j - 1, which is still unscaled (1 when j = 0).
     let mut dp_last = 1.0;
     let mut j = 0;
-    while j < n {
+    while j < cols {
         let (done, rest) = a.split_at_mut(j * ld);
         let m = n - j;
-        if m >= 2 {
+        if cols - j >= 2 {
             let (col_a, col_b) = rest.split_at_mut(ld);
             let (col_a, col_b) = (&mut col_a[j..n], &mut col_b[j..n]);
             let (diag_a, diag_b) = (col_a[0], col_b[1]);
@@ -135,25 +140,36 @@ fn cholesky_lanes<L: Lanes>(
                 update_block::<Pairs, 1>(Pairs, done, ld, at, r, col_a, col_b);
                 r += 2;
             }
-            if r < m {
-                let (mut ta, mut tb) = (col_a[r], col_b[r]);
-                let mut off = j;
-                for k in 0..j {
-                    let ck = &done[off..off + m];
-                    let s = if k + 1 == j { dp_last } else { 1.0 };
-                    ta -= (ck[0] * s) * ck[r];
-                    tb -= (ck[1] * s) * ck[r];
-                    off += ld;
+            if r < m && j > 0 {
+                // The last row, along row j + r of the finished columns: in
+                // two chains (even and odd columns), or its j dependent
+                // steps would outlast the register blocks above.
+                let rr = j + r;
+                let (before, last) = done.split_at((j - 1) * ld);
+                let mut two = before.chunks_exact(2 * ld);
+                let (mut a0, mut b0, mut a1, mut b1) = (col_a[r], col_b[r], 0.0, 0.0);
+                for cols in &mut two {
+                    let (c0, c1) = cols.split_at(ld);
+                    a0 -= c0[j] * c0[rr];
+                    b0 -= c0[j + 1] * c0[rr];
+                    a1 -= c1[j] * c1[rr];
+                    b1 -= c1[j + 1] * c1[rr];
                 }
-                col_a[r] = ta;
-                col_b[r] = tb;
+                if let Some(c0) = two.remainder().get(..ld) {
+                    a1 -= c0[j] * c0[rr];
+                    b1 -= c0[j + 1] * c0[rr];
+                }
+                a0 -= (last[j] * dp_last) * last[rr];
+                b0 -= (last[j + 1] * dp_last) * last[rr];
+                col_a[r] = a0 + a1;
+                col_b[r] = b0 + b1;
             }
             col_b[0] = upper;
             if j > 0 {
                 let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + n];
                 keep(j - 1, scale_column(l, last, dp_last));
             }
-            let dp_a = 1.0 / check_pivot(col_a[0], n, diag_a, || index_of(j))?;
+            let dp_a = 1.0 / check_pivot(col_a[0], cols, diag_a, || index_of(j))?;
             let coef = col_a[1] * dp_a;
             let col_b = &mut col_b[1..];
             for (tb, x) in col_b.iter_mut().zip(&col_a[1..]) {
@@ -161,26 +177,29 @@ fn cholesky_lanes<L: Lanes>(
             }
             keep(j, scale_column(l, col_a, dp_a));
             // Column j + 1 is checked now and scaled by the next step.
-            dp_last = 1.0 / check_pivot(col_b[0], n, diag_b, || index_of(j + 1))?;
-            if j + 2 == n {
+            dp_last = 1.0 / check_pivot(col_b[0], cols, diag_b, || index_of(j + 1))?;
+            if j + 2 == cols {
                 keep(j + 1, scale_column(l, col_b, dp_last));
             }
             j += 2;
         } else {
+            // The last column: its diagonal and the carried rows below.
             let col = &mut rest[j..n];
             let diag = col[0];
             let mut off = j;
             for k in 0..j {
-                let l0 = done[off];
-                let s = if k + 1 == j { dp_last } else { 1.0 };
-                col[0] -= (l0 * s) * l0;
+                let ck = &done[off..off + m];
+                let t = ck[0] * if k + 1 == j { dp_last } else { 1.0 };
+                for (c, v) in col.iter_mut().zip(ck) {
+                    *c -= t * v;
+                }
                 off += ld;
             }
             if j > 0 {
                 let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + n];
                 keep(j - 1, scale_column(l, last, dp_last));
             }
-            let dp = 1.0 / check_pivot(col[0], n, diag, || index_of(j))?;
+            let dp = 1.0 / check_pivot(col[0], cols, diag, || index_of(j))?;
             keep(j, scale_column(l, col, dp));
             j += 1;
         }
@@ -559,9 +578,13 @@ fn backward_rows<L: Lanes>(l: L, w: &[f64], c0: &[f64], c1: &[f64], i: usize, s:
 /// crate; this is the only place they are implemented.
 #[derive(Debug, Clone)]
 pub(crate) struct Factor {
-    /// Column-major lower triangle, leading dimension `cap`.
+    /// Column-major lower triangle, leading dimension `ld = cap + 1`: row
+    /// `dim` holds the forward-solved gradient of a refactorisation.
     l: alloc::vec::Vec<f64>,
-    cap: usize,
+    ld: usize,
+    /// Whether row `dim` of `l` holds `L^{-1} g_F` for the gradient passed to
+    /// the last refactorisation (see [`Factor::take_forward_rhs`]).
+    rhs_ready: bool,
     /// `order[k]` is the variable in row/column `k`.
     order: alloc::vec::Vec<usize>,
     /// `pos[i]` is the row of variable `i`, or [`NONE`].
@@ -577,8 +600,9 @@ pub(crate) struct Factor {
 impl Factor {
     pub(crate) fn new(cap: usize) -> Self {
         Self {
-            l: alloc::vec![0.0; cap * cap],
-            cap,
+            l: alloc::vec![0.0; (cap + 1) * cap],
+            ld: cap + 1,
+            rhs_ready: false,
             order: alloc::vec![NONE; cap],
             pos: alloc::vec![NONE; cap],
             dim: 0,
@@ -601,16 +625,20 @@ impl Factor {
     /// so no stale position survives a change of problem size.
     pub(crate) fn clear(&mut self) {
         self.dim = 0;
+        self.rhs_ready = false;
         self.pos.fill(NONE);
     }
 
     /// Factors `H_FF` from scratch for the free variables `free` (in order).
     /// `h` is the lower triangle of `H`, column-major, leading dimension `n`.
+    /// With a gradient `g` (length `n`), `L^{-1} g_F` is formed on the way
+    /// as an extra row of the factor, for [`Factor::take_forward_rhs`].
     pub(crate) fn refactor(
         &mut self,
         h: &[f64],
         n: usize,
         free: impl Iterator<Item = usize>,
+        g: Option<&[f64]>,
     ) -> Result<(), QpError> {
         self.clear();
         for i in free {
@@ -618,7 +646,7 @@ impl Factor {
             self.order[self.dim] = i;
             self.dim += 1;
         }
-        let (f, ld) = (self.dim, self.cap);
+        let (f, ld) = (self.dim, self.ld);
         // `free` is ascending, so H_FF's lower triangle is in H's lower triangle.
         for c in 0..f {
             let hc = &h[self.order[c] * n..self.order[c] * n + n];
@@ -627,18 +655,49 @@ impl Factor {
                 *t = hc[o];
             }
         }
+        let rows = match g {
+            Some(g) => {
+                for c in 0..f {
+                    self.l[c * ld + f] = g[self.order[c]];
+                }
+                f + 1
+            }
+            None => f,
+        };
         let order = &self.order;
-        let res = cholesky_mapped(&mut self.l, f, ld, |k| order[k], Some(&mut self.dinv));
-        if res.is_err() {
-            self.clear();
+        let res = cholesky_mapped(&mut self.l, rows, f, ld, |k| order[k], Some(&mut self.dinv));
+        match res {
+            Ok(()) => self.rhs_ready = g.is_some(),
+            Err(_) => self.clear(),
         }
         res
+    }
+
+    /// Copies `L^{-1} g_F` from the last refactorisation into `w` (length
+    /// `dim`) and returns `true`, once, if neither the factor nor the
+    /// gradient has changed since; otherwise returns `false`.
+    pub(crate) fn take_forward_rhs(&mut self, w: &mut [f64]) -> bool {
+        if !core::mem::take(&mut self.rhs_ready) {
+            return false;
+        }
+        let (f, ld) = (self.dim, self.ld);
+        for (k, t) in w[..f].iter_mut().enumerate() {
+            *t = self.l[k * ld + f];
+        }
+        true
+    }
+
+    /// Marks the forward-solved gradient as stale (the gradient changed).
+    #[inline]
+    pub(crate) fn forget_rhs(&mut self) {
+        self.rhs_ready = false;
     }
 
     /// Adds variable `j` as the last row/column: `L w = H_Fj`,
     /// `l_jj = sqrt(h_jj - w^T w)`.
     pub(crate) fn append(&mut self, h: &[f64], n: usize, j: usize) -> Result<(), QpError> {
-        let (f, ld) = (self.dim, self.cap);
+        self.rhs_ready = false;
+        let (f, ld) = (self.dim, self.ld);
         for k in 0..f {
             self.tmp[k] = sym(h, n, self.order[k], j);
         }
@@ -665,7 +724,8 @@ impl Factor {
     /// `L33' L33'^T = L33 L33^T + l_k l_k^T`, done with Givens-like rotations
     /// that stay positive definite (no downdate, so no loss of definiteness).
     pub(crate) fn delete(&mut self, k: usize) {
-        let (f, ld) = (self.dim, self.cap);
+        self.rhs_ready = false;
+        let (f, ld) = (self.dim, self.ld);
         debug_assert!(k < f);
         let m = f - k - 1;
         // Save the part of column k below the diagonal.
@@ -708,7 +768,7 @@ impl Factor {
 
     /// Recomputes `dinv[k..dim]` from the diagonal of `L`.
     fn refresh_dinv(&mut self, from: usize) {
-        let ld = self.cap;
+        let ld = self.ld;
         for k in from..self.dim {
             self.dinv[k] = 1.0 / self.l[k * ld + k];
         }
@@ -717,7 +777,7 @@ impl Factor {
     /// `L w = v` in place with the stored reciprocal diagonal.
     #[inline]
     fn forward(&self, v: &mut [f64]) {
-        forward_dinv(&self.l, &self.dinv, self.dim, self.cap, v);
+        forward_dinv(&self.l, &self.dinv, self.dim, self.ld, v);
     }
 
     /// `L^T z = w` in place with the stored reciprocal diagonal.
@@ -731,7 +791,7 @@ impl Factor {
         // Two rows at a time, bottom up: the dot products of columns k - 1
         // and k with the finished part of `w` share its loads, then the
         // 2 x 2 diagonal block gives the two unknowns.
-        let (f, ld) = (self.dim, self.cap);
+        let (f, ld) = (self.dim, self.ld);
         let (w, dinv, l) = (&mut w[..f], &self.dinv[..f], &self.l);
         let mut k = f;
         if k % 2 == 1 {
@@ -788,13 +848,15 @@ impl Factor {
 
     /// Brings the factor to the free set `is_free` with the fewest updates,
     /// or refactors when more than a quarter of the variables change (then a
-    /// fresh factorisation is cheaper than that many O(f^2) updates).
+    /// fresh factorisation is cheaper than that many O(f^2) updates), with
+    /// the gradient `g` carried along as in [`Factor::refactor`].
     pub(crate) fn sync(
         &mut self,
         h: &[f64],
         n: usize,
         is_free: impl Fn(usize) -> bool,
         valid: bool,
+        g: Option<&[f64]>,
     ) -> Result<(), QpError> {
         if valid {
             let mut changes = 0;
@@ -828,7 +890,7 @@ impl Factor {
                 return Ok(());
             }
         }
-        self.refactor(h, n, (0..n).filter(|&i| is_free(i)))
+        self.refactor(h, n, (0..n).filter(|&i| is_free(i)), g)
     }
 }
 
@@ -877,7 +939,7 @@ mod tests {
             for c in 0..=r {
                 let mut t = 0.0;
                 for k in 0..=c {
-                    t += f.l[k * f.cap + r] * f.l[k * f.cap + c];
+                    t += f.l[k * f.ld + r] * f.l[k * f.ld + c];
                 }
                 let want = sym(h, n, f.order[r], f.order[c]);
                 assert!((t - want).abs() < 1e-10, "({r},{c}) {t} vs {want}");
@@ -890,7 +952,7 @@ mod tests {
         let n = 9;
         let h = spd(n, 3);
         let mut f = Factor::new(n);
-        f.refactor(&h, n, [0, 2, 3, 5, 8].into_iter()).unwrap();
+        f.refactor(&h, n, [0, 2, 3, 5, 8].into_iter(), None).unwrap();
         check_factor(&f, &h, n);
         f.delete(1);
         check_factor(&f, &h, n);
@@ -900,7 +962,7 @@ mod tests {
         f.delete(0);
         f.delete(f.dim() - 1);
         check_factor(&f, &h, n);
-        f.sync(&h, n, |i| i % 2 == 0, true).unwrap();
+        f.sync(&h, n, |i| i % 2 == 0, true, None).unwrap();
         check_factor(&f, &h, n);
         assert_eq!(f.dim(), 5);
     }
@@ -957,7 +1019,7 @@ mod tests {
             for n in [2, 3, 4, 5, 7, 11, 16, 25, 30] {
                 let h = spd(n, 7 + n as u64);
                 let mut f = Factor::new(n);
-                f.refactor(&h, n, (0..n).filter(|i| i % 3 != 1)).unwrap();
+                f.refactor(&h, n, (0..n).filter(|i| i % 3 != 1), None).unwrap();
                 if f.dim() > 2 {
                     f.delete(1);
                 }
@@ -965,7 +1027,7 @@ mod tests {
                 let m = f.dim();
                 let b: Vec<f64> = (0..m).map(|k| (k as f64).sin()).collect();
                 let mut z = b.clone();
-                forward_dinv_lanes(l, &f.l, &f.dinv, m, f.cap, &mut z);
+                forward_dinv_lanes(l, &f.l, &f.dinv, m, f.ld, &mut z);
                 f.backward_lanes(l, &mut z);
                 for r in 0..m {
                     let hz: f64 = (0..m).map(|c| sym(&h, n, f.order[r], f.order[c]) * z[c]).sum();
@@ -979,30 +1041,55 @@ mod tests {
     #[test]
     fn cholesky_reproduces_matrix() {
         // Up to 40, so that every mix of the row blocks of the kernel (four,
-        // two, one registers, a pair, a last row) occurs for both widths.
+        // two, one registers, a pair, a last row) occurs for both widths,
+        // with no, one and two carried rows below the square block.
         fn check<L: Lanes>(l: L) {
             for n in 1..=40 {
-                let h = spd(n, 100 + n as u64);
-                let ld = n + 3;
-                let mut a = alloc::vec![7.0; ld * n];
-                for j in 0..n {
-                    a[j * ld..j * ld + n].copy_from_slice(&h[j * n..j * n + n]);
-                }
-                let mut dinv = alloc::vec![0.0; n];
-                cholesky_lanes(l, &mut a, n, ld, |j| j, Some(&mut dinv)).unwrap();
-                for j in 0..n {
-                    for i in 0..n {
-                        if i < j {
-                            // Strict upper triangle and padding rows untouched.
-                            assert_eq!(a[j * ld + i], h[j * n + i]);
-                            continue;
+                for carried in 0..=2 {
+                    let h = spd(n, 100 + n as u64);
+                    let rows = n + carried;
+                    let ld = rows + 3;
+                    let b: Vec<f64> = (0..carried * n).map(|k| (k as f64 * 0.37).sin()).collect();
+                    let mut a = alloc::vec![7.0; ld * n];
+                    for j in 0..n {
+                        a[j * ld..j * ld + n].copy_from_slice(&h[j * n..j * n + n]);
+                        for r in 0..carried {
+                            a[j * ld + n + r] = b[r * n + j];
                         }
-                        let llt: f64 = (0..=j).map(|k| a[k * ld + i] * a[k * ld + j]).sum();
-                        assert!((llt - h[j * n + i]).abs() < 1e-12, "n {n} ({i},{j})");
                     }
-                    assert!(a[j * ld + n..j * ld + ld].iter().all(|&v| v == 7.0));
-                    let inv = 1.0 / a[j * ld + j];
-                    assert!((dinv[j] - inv).abs() <= 4.0 * f64::EPSILON * inv, "n {n} col {j}");
+                    let mut dinv = alloc::vec![0.0; n];
+                    cholesky_lanes(l, &mut a, (rows, n), ld, |j| j, Some(&mut dinv)).unwrap();
+                    for j in 0..n {
+                        for i in 0..n {
+                            if i < j {
+                                // Strict upper triangle and padding rows untouched.
+                                assert_eq!(a[j * ld + i], h[j * n + i]);
+                                continue;
+                            }
+                            let llt: f64 = (0..=j).map(|k| a[k * ld + i] * a[k * ld + j]).sum();
+                            assert!((llt - h[j * n + i]).abs() < 1e-12, "n {n} ({i},{j})");
+                        }
+                        assert!(a[j * ld + rows..j * ld + ld].iter().all(|&v| v == 7.0));
+                        let inv = 1.0 / a[j * ld + j];
+                        assert!((dinv[j] - inv).abs() <= 4.0 * f64::EPSILON * inv, "n {n} col {j}");
+                    }
+                    // Each carried row is the forward solve L w = b_r with the factor found.
+                    for r in 0..carried {
+                        let mut w = b[r * n..r * n + n].to_vec();
+                        for k in 0..n {
+                            w[k] /= a[k * ld + k];
+                            for i in k + 1..n {
+                                w[i] -= a[k * ld + i] * w[k];
+                            }
+                        }
+                        for k in 0..n {
+                            let got = a[k * ld + n + r];
+                            assert!(
+                                (got - w[k]).abs() < 1e-12 * (1.0 + w[k].abs()),
+                                "n {n} row {r}"
+                            );
+                        }
+                    }
                 }
             }
         }
@@ -1019,7 +1106,7 @@ mod tests {
                 let mut h = spd(n, 42);
                 h[bad * n + bad] = -1.0;
                 let mut a = h.clone();
-                let err = cholesky_lanes(l, &mut a, n, n, |j| 100 + j, None).unwrap_err();
+                let err = cholesky_lanes(l, &mut a, (n, n), n, |j| 100 + j, None).unwrap_err();
                 assert!(
                     matches!(err, QpError::NotPositiveDefinite { index, .. } if index == 100 + bad),
                     "bad {bad}: {err:?}"
