@@ -77,11 +77,15 @@
 //!   the factor has no correct digit. Tests cover `kappa = 1e12`.
 //! * **Warm starts** ([`WarmStart`]): from the previous solution, a point, or
 //!   a working set. In an MPC the active set changes little between periods,
-//!   so a solve is usually one factorisation of `H_FF` and two or three
+//!   so a solve is usually one factorisation of `H_FF` and one to three
 //!   triangular solves, plus two products with `H`: the gradient for the
 //!   first step, and the gradient at the working-set minimiser that
-//!   certifies it and prices the bounds. Loading `H` copies its lower
-//!   triangle mirrored, so that the products run down whole columns.
+//!   certifies it and prices the bounds. The first gradient is formed
+//!   before the factorisation. A small free block (up to 32 variables)
+//!   carries it as an extra row, which hands the first step its forward
+//!   solve `L^{-1} g_F`: at that size a separate forward solve costs more
+//!   than the extra row, as its steps wait on each other. Loading `H` copies its lower triangle mirrored, so that
+//!   the products run down whole columns.
 //!
 //! # Kernels
 //!

@@ -569,6 +569,15 @@ fn backward_rows<L: Lanes>(l: L, w: &[f64], c0: &[f64], c1: &[f64], i: usize, s:
     s[1] = l.mul_add(l.load(&c1[i..]), t, s[1]);
 }
 
+/// Largest free block whose refactorisation carries the gradient along.
+///
+/// The forward solve it replaces is a chain of dependent steps, about 20
+/// cycles per column pair whatever the size; the carried rows cost about
+/// `f^2 / 2` more multiply-adds in the factorisation, which is limited by
+/// latency, not throughput, only for small blocks. Beyond about 30 columns
+/// they cost more than they save (measured at n = 96).
+const CARRY_MAX: usize = 32;
+
 /// A Cholesky factor `L L^T = H_FF` of the free block, with the ordered list
 /// of the variables it covers.
 ///
@@ -578,8 +587,11 @@ fn backward_rows<L: Lanes>(l: L, w: &[f64], c0: &[f64], c1: &[f64], i: usize, s:
 /// crate; this is the only place they are implemented.
 #[derive(Debug, Clone)]
 pub(crate) struct Factor {
-    /// Column-major lower triangle, leading dimension `ld = cap + 1`: row
-    /// `dim` holds the forward-solved gradient of a refactorisation.
+    /// Column-major lower triangle, leading dimension `ld = cap + 4`: row
+    /// `dim` holds the forward-solved gradient of a refactorisation, and
+    /// row `dim + 1` pads the rows to an even count (see [`CARRY_MAX`]).
+    /// Four rows, not two, keep every column at the vector alignment it
+    /// has with `ld = cap`, so that no more loads cross cache lines.
     l: alloc::vec::Vec<f64>,
     ld: usize,
     /// Whether row `dim` of `l` holds `L^{-1} g_F` for the gradient passed to
@@ -600,8 +612,8 @@ pub(crate) struct Factor {
 impl Factor {
     pub(crate) fn new(cap: usize) -> Self {
         Self {
-            l: alloc::vec![0.0; (cap + 1) * cap],
-            ld: cap + 1,
+            l: alloc::vec![0.0; (cap + 4) * cap],
+            ld: cap + 4,
             rhs_ready: false,
             order: alloc::vec![NONE; cap],
             pos: alloc::vec![NONE; cap],
@@ -631,8 +643,9 @@ impl Factor {
 
     /// Factors `H_FF` from scratch for the free variables `free` (in order).
     /// `h` is the lower triangle of `H`, column-major, leading dimension `n`.
-    /// With a gradient `g` (length `n`), `L^{-1} g_F` is formed on the way
-    /// as an extra row of the factor, for [`Factor::take_forward_rhs`].
+    /// With a gradient `g` (length `n`) and at most [`CARRY_MAX`] free
+    /// variables, `L^{-1} g_F` is formed on the way as an extra row of the
+    /// factor, for [`Factor::take_forward_rhs`].
     pub(crate) fn refactor(
         &mut self,
         h: &[f64],
@@ -656,18 +669,24 @@ impl Factor {
             }
         }
         let rows = match g {
-            Some(g) => {
+            Some(g) if f <= CARRY_MAX => {
+                // An even row count keeps the kernel's row blocks whole: an
+                // odd last row would be a scalar pass over every column.
+                let rows = (f + 2) & !1;
                 for c in 0..f {
                     self.l[c * ld + f] = g[self.order[c]];
+                    if rows > f + 1 {
+                        self.l[c * ld + f + 1] = 0.0;
+                    }
                 }
-                f + 1
+                rows
             }
-            None => f,
+            _ => f,
         };
         let order = &self.order;
         let res = cholesky_mapped(&mut self.l, rows, f, ld, |k| order[k], Some(&mut self.dinv));
         match res {
-            Ok(()) => self.rhs_ready = g.is_some(),
+            Ok(()) => self.rhs_ready = rows > f,
             Err(_) => self.clear(),
         }
         res
