@@ -636,8 +636,9 @@ impl Core {
         let n = self.n;
         let tk = self.tol_k();
         for seen in 0..self.settings.paper_max_iter {
-            // Refreshes the gradient; free-block solve (eq. 12) with
-            // iterative refinement.
+            // The factor of this working set, with the gradient refreshed
+            // first; then the free-block solve (eq. 12) with iterative
+            // refinement.
             self.sync_factor()?;
             for _ in 0..=self.settings.max_refine {
                 if self.is_stationary() {

@@ -571,11 +571,12 @@ fn backward_rows<L: Lanes>(l: L, w: &[f64], c0: &[f64], c1: &[f64], i: usize, s:
 
 /// Largest free block whose refactorisation carries the gradient along.
 ///
-/// The forward solve it replaces is a chain of dependent steps, about 20
-/// cycles per column pair whatever the size; the carried rows cost about
-/// `f^2 / 2` more multiply-adds in the factorisation, which is limited by
-/// latency, not throughput, only for small blocks. Beyond about 30 columns
-/// they cost more than they save (measured at n = 96).
+/// The forward solve this replaces is a chain of dependent steps; the
+/// carried rows add about `f^2 / 2` multiply-adds to the factorisation.
+/// That is free while the factorisation waits on its own pivots (small
+/// blocks) and a cost once it is limited by throughput: without a limit,
+/// the 96-variable MPC sequence of the README ran slower. 32 is a round
+/// number in between, not a finely tuned one.
 const CARRY_MAX: usize = 32;
 
 /// A Cholesky factor `L L^T = H_FF` of the free block, with the ordered list
