@@ -670,7 +670,7 @@ impl Factor {
             }
         }
         let rows = match g {
-            Some(g) if f <= CARRY_MAX => {
+            Some(g) if f > 0 && f <= CARRY_MAX => {
                 // An even row count keeps the kernel's row blocks whole: an
                 // odd last row would be a scalar pass over every column.
                 let rows = (f + 2) & !1;

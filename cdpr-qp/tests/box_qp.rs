@@ -4,7 +4,7 @@
 
 mod common;
 
-use cdpr_qp::{BoundState, BoxQp, QpError, QpSolver, Settings, Status, WarmStart};
+use cdpr_qp::{BoundState, BoxQp, Method, QpError, QpSolver, Settings, Status, WarmStart};
 use common::*;
 use proptest::prelude::*;
 
@@ -185,6 +185,19 @@ fn fixed_variables() {
     assert_eq!(sol.active()[0], BoundState::Fixed);
     let xb = brute_force(&h, &d, &[], &[], &lo, &hi).unwrap();
     assert!(max_abs_diff(&x, &xb) < 1e-10);
+}
+
+#[test]
+fn empty_problem() {
+    // n = 0 (a solver of capacity 0, and one of capacity 3 given no variables): an
+    // optimal empty answer, with the other methods and a warm re-solve too.
+    for (capacity, method) in [(0, Method::ActiveSet), (3, Method::ActiveSet), (0, Method::Paper)] {
+        let mut qp = BoxQp::with_settings(capacity, Settings::default().method(method));
+        let sol = qp.solve(&[], &[], &[], &[], WarmStart::Cold).unwrap();
+        assert_eq!(sol.status(), Status::Optimal);
+        assert!(sol.x().is_empty());
+        assert_eq!(qp.resolve(WarmStart::Previous).unwrap().status(), Status::Optimal);
+    }
 }
 
 #[test]
