@@ -988,6 +988,46 @@ mod tests {
     }
 
     #[test]
+    fn carried_gradient_is_handed_out_once_and_only_while_valid() {
+        for n in [9, CARRY_MAX + 4] {
+            let h = spd(n, 11);
+            let g: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
+            let is_free = |i: usize| i % 4 != 1;
+            let mut f = Factor::new(n);
+            f.refactor(&h, n, (0..n).filter(|&i| is_free(i)), Some(&g)).unwrap();
+            let dim = f.dim();
+            let mut w = alloc::vec![0.0; dim];
+            let carried = f.take_forward_rhs(&mut w);
+            // Carried only up to CARRY_MAX free variables.
+            assert_eq!(carried, dim <= CARRY_MAX, "n {n}");
+            if carried {
+                let mut want: Vec<f64> = f.order().iter().map(|&i| g[i]).collect();
+                f.forward(&mut want);
+                for k in 0..dim {
+                    assert!(
+                        (w[k] - want[k]).abs() < 1e-12 * (1.0 + want[k].abs()),
+                        "n {n} row {k}"
+                    );
+                }
+            }
+            // Once only, and never after the factor or the gradient changed.
+            assert!(!f.take_forward_rhs(&mut w));
+            f.refactor(&h, n, (0..n).filter(|&i| is_free(i)), Some(&g)).unwrap();
+            f.forget_rhs();
+            assert!(!f.take_forward_rhs(&mut w));
+            for change in 0..2 {
+                f.refactor(&h, n, (0..n).filter(|&i| is_free(i)), Some(&g)).unwrap();
+                if change == 0 {
+                    f.delete(0);
+                } else {
+                    f.append(&h, n, 1).unwrap();
+                }
+                assert!(!f.take_forward_rhs(&mut w), "n {n} change {change}");
+            }
+        }
+    }
+
+    #[test]
     fn rejects_indefinite() {
         let mut a = [1.0, 2.0, 2.0, 1.0];
         assert!(matches!(
