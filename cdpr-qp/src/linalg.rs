@@ -96,12 +96,12 @@ pub(crate) fn cholesky_mapped(
 fn cholesky_lanes<L: Lanes>(
     l: L,
     a: &mut [f64],
-    (n, cols): (usize, usize),
+    (rows, cols): (usize, usize),
     ld: usize,
     index_of: impl Fn(usize) -> usize,
     mut dinv: Option<&mut [f64]>,
 ) -> Result<(), QpError> {
-    assert!(cols <= n && ld >= n && a.len() >= ld * cols.saturating_sub(1) + n);
+    assert!(cols <= rows && ld >= rows && a.len() >= ld * cols.saturating_sub(1) + rows);
     // Each column's 1 / l_jj falls out of its scaling; keep it if asked.
     let mut keep = |j: usize, inv: f64| {
         if let Some(d) = dinv.as_deref_mut() {
@@ -114,10 +114,10 @@ fn cholesky_lanes<L: Lanes>(
     let mut j = 0;
     while j < cols {
         let (done, rest) = a.split_at_mut(j * ld);
-        let m = n - j;
+        let m = rows - j;
         if cols - j >= 2 {
             let (col_a, col_b) = rest.split_at_mut(ld);
-            let (col_a, col_b) = (&mut col_a[j..n], &mut col_b[j..n]);
+            let (col_a, col_b) = (&mut col_a[j..rows], &mut col_b[j..rows]);
             let (diag_a, diag_b) = (col_a[0], col_b[1]);
             // Row j of column j + 1 is in the strict upper triangle: the
             // blocks update it along with the rest and it is put back.
@@ -166,7 +166,7 @@ fn cholesky_lanes<L: Lanes>(
             }
             col_b[0] = upper;
             if j > 0 {
-                let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + n];
+                let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + rows];
                 keep(j - 1, scale_column(l, last, dp_last));
             }
             let dp_a = 1.0 / check_pivot(col_a[0], cols, diag_a, || index_of(j))?;
@@ -184,7 +184,7 @@ fn cholesky_lanes<L: Lanes>(
             j += 2;
         } else {
             // The last column: its diagonal and the carried rows below.
-            let col = &mut rest[j..n];
+            let col = &mut rest[j..rows];
             let diag = col[0];
             let mut off = j;
             for k in 0..j {
@@ -196,7 +196,7 @@ fn cholesky_lanes<L: Lanes>(
                 off += ld;
             }
             if j > 0 {
-                let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + n];
+                let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + rows];
                 keep(j - 1, scale_column(l, last, dp_last));
             }
             let dp = 1.0 / check_pivot(col[0], cols, diag, || index_of(j))?;
@@ -209,7 +209,7 @@ fn cholesky_lanes<L: Lanes>(
 
 /// Rows `r .. r + P W` (relative to row `j`) of target columns `j`
 /// (`col_a`) and `j + 1` (`col_b`), both sliced from row `j`, minus their
-/// products with the `j` finished columns of `done`; `at = (j, n - j,
+/// products with the `j` finished columns of `done`; `at = (j, rows - j,
 /// dp_last)`, column `j - 1` being unscaled and its terms multiplied by
 /// `dp_last`. The block of both columns stays in `2P` registers while the
 /// finished columns stream past; each broadcast feeds `P` multiply-adds.
