@@ -34,24 +34,21 @@ pub(crate) trait Lanes: Copy {
     fn abs(self, a: Self::V) -> Self::V;
     /// Sum of the lanes.
     fn sum(self, a: Self::V) -> f64;
-    /// Copies the `W x W` block at the start of `src` (column-major,
-    /// leading dimension `ld`) to the start of `lower`, and its transpose to
-    /// the start of `upper` (same leading dimension); adds the block's row
-    /// sums of absolute values to `sums_lower` and its column sums to
-    /// `sums_upper`.
-    fn mirror_block(
-        self,
-        src: &[f64],
-        ld: usize,
-        blocks: (&mut [f64], &mut [f64]),
-        sums_lower: &mut Self::V,
-        sums_upper: &mut Self::V,
-    );
-    /// Copies the lower triangle of the `W x W` diagonal block at the start
-    /// of `src` to the start of `dst`, mirrored (the block's strict upper
-    /// triangle in `src` is not used), and adds its row sums of absolute
-    /// values to `sums`.
-    fn mirror_diagonal_block(self, src: &[f64], ld: usize, dst: &mut [f64], sums: &mut Self::V);
+    /// A `W x W` block as its `W` column registers.
+    type Block: Copy;
+    /// Column `c` of a block.
+    fn column(self, block: Self::Block, c: usize) -> Self::V;
+    /// The `W x W` block at the start of `src` (column-major, leading
+    /// dimension `ld`).
+    fn load_block(self, src: &[f64], ld: usize) -> Self::Block;
+    /// Stores the block's columns to the start of `dst` (leading dimension
+    /// `ld`).
+    fn store_block(self, block: Self::Block, dst: &mut [f64], ld: usize);
+    /// The transposed block (its rows as columns).
+    fn transpose(self, cols: Self::Block) -> Self::Block;
+    /// The symmetric block whose lower triangle is that of `cols` (its
+    /// transpose being `rows`).
+    fn symmetric_from_lower(self, cols: Self::Block, rows: Self::Block) -> Self::Block;
 }
 
 /// Two lanes through [`wide::f64x2`]: SSE2 on x86-64, NEON on aarch64,
@@ -105,32 +102,29 @@ impl Lanes for Pairs {
         let [x, y] = a.to_array();
         x + y
     }
+    type Block = [f64x2; 2];
     #[inline(always)]
-    fn mirror_block(
-        self,
-        src: &[f64],
-        ld: usize,
-        blocks: (&mut [f64], &mut [f64]),
-        sums_lower: &mut f64x2,
-        sums_upper: &mut f64x2,
-    ) {
-        let (lower, upper) = blocks;
-        let (a, b) = (self.load(&src[..2]), self.load(&src[ld..ld + 2]));
-        let ([a0, a1], [b0, b1]) = (a.to_array(), b.to_array());
-        let (ra, rb) = (f64x2::new([a0, b0]), f64x2::new([a1, b1]));
-        self.store(a, &mut lower[..2]);
-        self.store(b, &mut lower[ld..ld + 2]);
-        self.store(ra, &mut upper[..2]);
-        self.store(rb, &mut upper[ld..ld + 2]);
-        *sums_lower += self.abs(a) + self.abs(b);
-        *sums_upper += self.abs(ra) + self.abs(rb);
+    fn column(self, block: [f64x2; 2], c: usize) -> f64x2 {
+        block[c]
     }
     #[inline(always)]
-    fn mirror_diagonal_block(self, src: &[f64], ld: usize, dst: &mut [f64], sums: &mut f64x2) {
-        let (x00, x10, x11) = (src[0], src[1], src[ld + 1]);
-        dst[..2].copy_from_slice(&[x00, x10]);
-        dst[ld..ld + 2].copy_from_slice(&[x10, x11]);
-        *sums += f64x2::new([x00.abs() + x10.abs(), x10.abs() + x11.abs()]);
+    fn load_block(self, src: &[f64], ld: usize) -> [f64x2; 2] {
+        [self.load(&src[..2]), self.load(&src[ld..ld + 2])]
+    }
+    #[inline(always)]
+    fn store_block(self, block: [f64x2; 2], dst: &mut [f64], ld: usize) {
+        let dst = &mut dst[..ld + 2];
+        self.store(block[0], &mut dst[..2]);
+        self.store(block[1], &mut dst[ld..ld + 2]);
+    }
+    #[inline(always)]
+    fn transpose(self, [a, b]: [f64x2; 2]) -> [f64x2; 2] {
+        let ([a0, a1], [b0, b1]) = (a.to_array(), b.to_array());
+        [f64x2::new([a0, b0]), f64x2::new([a1, b1])]
+    }
+    #[inline(always)]
+    fn symmetric_from_lower(self, cols: [f64x2; 2], rows: [f64x2; 2]) -> [f64x2; 2] {
+        [cols[0], f64x2::new([rows[1].to_array()[0], cols[1].to_array()[1]])]
     }
 }
 
@@ -187,69 +181,14 @@ impl Lanes for Quads {
     fn sum(self, a: pulp::f64x4) -> f64 {
         (a.0 + a.2) + (a.1 + a.3)
     }
+    type Block = [pulp::f64x4; 4];
     #[inline(always)]
-    fn mirror_block(
-        self,
-        src: &[f64],
-        ld: usize,
-        blocks: (&mut [f64], &mut [f64]),
-        sums_lower: &mut pulp::f64x4,
-        sums_upper: &mut pulp::f64x4,
-    ) {
-        let (lower, upper) = blocks;
-        // Exact windows, so that the four offsets need no further checks.
-        let span = 3 * ld + 4;
-        let (src, lower, upper) = (&src[..span], &mut lower[..span], &mut upper[..span]);
-        let cols = self.load_block(src, ld);
-        let rows = self.transpose(cols);
-        let (mut sl, mut su) = (*sums_lower, *sums_upper);
-        for c in 0..4 {
-            self.store(cols[c], &mut lower[c * ld..c * ld + 4]);
-            self.store(rows[c], &mut upper[c * ld..c * ld + 4]);
-            sl = self.add(sl, self.abs(cols[c]));
-            su = self.add(su, self.abs(rows[c]));
-        }
-        (*sums_lower, *sums_upper) = (sl, su);
+    fn column(self, block: [pulp::f64x4; 4], c: usize) -> pulp::f64x4 {
+        block[c]
     }
-    #[inline(always)]
-    fn mirror_diagonal_block(
-        self,
-        src: &[f64],
-        ld: usize,
-        dst: &mut [f64],
-        sums: &mut pulp::f64x4,
-    ) {
-        use core::arch::x86_64::__m256d;
-        let span = 3 * ld + 4;
-        let (src, dst) = (&src[..span], &mut dst[..span]);
-        let cols = self.load_block(src, ld);
-        let rows = self.transpose(cols);
-        // Column c of the symmetric block: rows below c from the column,
-        // rows above from row c (the transposed column).
-        let avx = self.0.avx;
-        let blend = |c: usize| -> pulp::f64x4 {
-            let (a, r): (__m256d, __m256d) = (pulp::cast(cols[c]), pulp::cast(rows[c]));
-            pulp::cast(match c {
-                1 => avx._mm256_blend_pd::<0b0001>(a, r),
-                2 => avx._mm256_blend_pd::<0b0011>(a, r),
-                _ => avx._mm256_blend_pd::<0b0111>(a, r),
-            })
-        };
-        let sym = [cols[0], blend(1), blend(2), blend(3)];
-        let mut s = *sums;
-        for c in 0..4 {
-            self.store(sym[c], &mut dst[c * ld..c * ld + 4]);
-            s = self.add(s, self.abs(sym[c]));
-        }
-        *sums = s;
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl Quads {
-    /// The four columns of the 4 x 4 block at the start of `src`.
     #[inline(always)]
     fn load_block(self, src: &[f64], ld: usize) -> [pulp::f64x4; 4] {
+        // Exact window, so that the four offsets need no further checks.
         let src = &src[..3 * ld + 4];
         [
             self.load(&src[..4]),
@@ -258,9 +197,15 @@ impl Quads {
             self.load(&src[3 * ld..3 * ld + 4]),
         ]
     }
-
-    /// The rows of a 4 x 4 block given by its columns (two rounds of
-    /// shuffles).
+    #[inline(always)]
+    fn store_block(self, block: [pulp::f64x4; 4], dst: &mut [f64], ld: usize) {
+        let dst = &mut dst[..3 * ld + 4];
+        self.store(block[0], &mut dst[..4]);
+        self.store(block[1], &mut dst[ld..ld + 4]);
+        self.store(block[2], &mut dst[2 * ld..2 * ld + 4]);
+        self.store(block[3], &mut dst[3 * ld..3 * ld + 4]);
+    }
+    /// Two rounds of shuffles.
     #[inline(always)]
     fn transpose(self, cols: [pulp::f64x4; 4]) -> [pulp::f64x4; 4] {
         use core::arch::x86_64::__m256d;
@@ -278,6 +223,26 @@ impl Quads {
             pulp::cast(avx._mm256_permute2f128_pd::<0x31>(t0, t2)),
             pulp::cast(avx._mm256_permute2f128_pd::<0x31>(t1, t3)),
         ]
+    }
+    #[inline(always)]
+    fn symmetric_from_lower(
+        self,
+        cols: [pulp::f64x4; 4],
+        rows: [pulp::f64x4; 4],
+    ) -> [pulp::f64x4; 4] {
+        use core::arch::x86_64::__m256d;
+        // Column c: rows below c from the column, rows above from row c
+        // (the transposed column).
+        let avx = self.0.avx;
+        let blend = |c: usize| -> pulp::f64x4 {
+            let (a, r): (__m256d, __m256d) = (pulp::cast(cols[c]), pulp::cast(rows[c]));
+            pulp::cast(match c {
+                1 => avx._mm256_blend_pd::<0b0001>(a, r),
+                2 => avx._mm256_blend_pd::<0b0011>(a, r),
+                _ => avx._mm256_blend_pd::<0b0111>(a, r),
+            })
+        };
+        [cols[0], blend(1), blend(2), blend(3)]
     }
 }
 

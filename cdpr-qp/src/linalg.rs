@@ -374,21 +374,44 @@ pub(crate) fn copy_mirrored(dst: &mut [f64], src: &[f64], n: usize, sums: &mut [
 
 #[inline(always)]
 fn copy_mirrored_lanes<L: Lanes>(l: L, dst: &mut [f64], src: &[f64], n: usize, sums: &mut [f64]) {
+    /// `sum_c |column c|` of a block, as two chains.
+    #[inline(always)]
+    fn abs_sum<L: Lanes>(l: L, b: L::Block) -> L::V {
+        let (mut s0, mut s1) = (l.abs(l.column(b, 0)), l.abs(l.column(b, 1)));
+        let mut c = 2;
+        while c + 1 < L::W {
+            s0 = l.add(s0, l.abs(l.column(b, c)));
+            s1 = l.add(s1, l.abs(l.column(b, c + 1)));
+            c += 2;
+        }
+        l.add(s0, s1)
+    }
     let (dst, src, sums) = (&mut dst[..n * n], &src[..n * n], &mut sums[..n]);
     let w = L::W;
     let full = n - n % w;
     sums.fill(0.0);
     let mut jb = 0;
     while jb < full {
-        let mut sums_j = l.zero();
-        l.mirror_diagonal_block(&src[jb * n + jb..], n, &mut dst[jb * n + jb..], &mut sums_j);
+        // Block column jb (its columns are `panel`, its copy `lower`; the
+        // mirrored blocks go to the columns on the right). Its rows' sums
+        // gather in a register.
+        let panel = &src[jb * n..(jb + w) * n];
+        let (left, right) = dst.split_at_mut((jb + w) * n);
+        let lower = &mut left[jb * n..];
+        let cols = l.load_block(&panel[jb..], n);
+        let diag = l.symmetric_from_lower(cols, l.transpose(cols));
+        l.store_block(diag, &mut lower[jb..], n);
+        let mut sums_j = abs_sum(l, diag);
         let mut ib = jb + w;
         while ib < full {
-            let mut sums_i = l.load(&sums[ib..ib + w]);
-            let (left, right) = dst.split_at_mut(ib * n + jb);
-            let blocks = (&mut left[jb * n + ib..], right);
-            l.mirror_block(&src[jb * n + ib..], n, blocks, &mut sums_i, &mut sums_j);
-            l.store(sums_i, &mut sums[ib..ib + w]);
+            // Block (ib, jb) and its mirror (jb, ib).
+            let cols = l.load_block(&panel[ib..], n);
+            let rows = l.transpose(cols);
+            l.store_block(cols, &mut lower[ib..], n);
+            l.store_block(rows, &mut right[(ib - jb - w) * n + jb..], n);
+            sums_j = l.add(sums_j, abs_sum(l, rows));
+            let sums_i = &mut sums[ib..ib + w];
+            l.store(l.add(l.load(sums_i), abs_sum(l, cols)), sums_i);
             ib += w;
         }
         let sums_jb = &mut sums[jb..jb + w];
