@@ -390,7 +390,7 @@ impl Core {
     /// hence the rounding error of `g_i`, at O(n) instead of O(n^2).
     fn scales(&mut self) {
         let n = self.n;
-        let xmax = self.x[..n].iter().fold(0.0f64, |m, v| max_num(m, v.abs()));
+        let xmax = linalg::max_abs(&self.x[..n]);
         for ((s, ha), d) in self.s[..n].iter_mut().zip(&self.habs[..n]).zip(&self.d[..n]) {
             *s = ha * xmax + d.abs();
         }
@@ -573,8 +573,18 @@ impl Core {
             *iters += 1;
             self.compute_step()?;
             let (alpha, block) = self.ratio_test();
-            for (k, &i) in self.factor.order().iter().enumerate() {
-                self.x[i] = (self.x[i] + alpha * self.step[k]).clamp(self.lo[i], self.hi[i]);
+            let n = self.n;
+            let (x, lo, hi) = (&mut self.x[..n], &self.lo[..n], &self.hi[..n]);
+            for (&i, &pk) in self.factor.order().iter().zip(&self.step) {
+                // Not f64::clamp, which checks lo <= hi on every call.
+                let v = x[i] + alpha * pk;
+                x[i] = if v < lo[i] {
+                    lo[i]
+                } else if v > hi[i] {
+                    hi[i]
+                } else {
+                    v
+                };
             }
             if alpha > 0.0 {
                 // Strict decrease: earlier zero-step additions may go again.

@@ -338,6 +338,28 @@ pub(crate) fn solve_upper_in_place(l: &[f64], n: usize, ld: usize, w: &mut [f64]
     }
 }
 
+/// `max_i |v_i|` (0 for an empty `v`; `v` must hold no NaN), over four
+/// partial maxima: one chain of `maxsd` would wait on each step.
+#[inline(always)]
+pub(crate) fn max_abs(v: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            let a = c[k].abs();
+            m[k] = if a > m[k] { a } else { m[k] };
+        }
+    }
+    let mut t = if m[0] > m[1] { m[0] } else { m[1] };
+    let u = if m[2] > m[3] { m[2] } else { m[3] };
+    t = if u > t { u } else { t };
+    for &x in chunks.remainder() {
+        let a = x.abs();
+        t = if a > t { a } else { t };
+    }
+    t
+}
+
 /// Dot product with four partial sums (breaks the add dependency chain).
 #[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
