@@ -855,7 +855,10 @@ impl Factor {
     fn backward_lanes<L: Lanes>(&self, lanes: L, w: &mut [f64]) {
         // Two rows at a time, bottom up: the dot products of columns k - 1
         // and k with the finished part of `w` share its loads, then the
-        // 2 x 2 diagonal block gives the two unknowns.
+        // 2 x 2 diagonal block gives the two unknowns. The two unknowns of
+        // the step before enter the dot products last: the vector part over
+        // the older ones does not wait for them, so each step's dependency
+        // chain is a few scalar operations, not a whole dot product.
         let (f, ld) = (self.dim, self.ld);
         let (w, dinv, l) = (&mut w[..f], &self.dinv[..f], &self.l);
         let mut k = f;
@@ -866,7 +869,8 @@ impl Factor {
         while k >= 2 {
             let (hi, lo) = (k - 1, k - 2);
             let (c0, c1) = (&l[lo * ld..lo * ld + f], &l[hi * ld..hi * ld + f]);
-            let (done, b0, b1) = (&w[k..], &c0[k..], &c1[k..]);
+            let older = (k + 2).min(f);
+            let (done, b0, b1) = (&w[older..], &c0[older..], &c1[older..]);
             let len = done.len();
             let mut s = [lanes.zero(); 2];
             let mut s2 = [f64x2::ZERO; 2];
@@ -884,6 +888,11 @@ impl Factor {
             if i < len {
                 d0 += b0[i] * done[i];
                 d1 += b1[i] * done[i];
+            }
+            // Row k + 1 was found before row k in the step before.
+            for r in (k..older).rev() {
+                d0 += c0[r] * w[r];
+                d1 += c1[r] * w[r];
             }
             let w_hi = (w[hi] - d1) * dinv[hi];
             w[hi] = w_hi;
