@@ -786,8 +786,8 @@ impl Factor {
     ///
     /// Deleting row `k` of `L` leaves `[l_k | L33]` below it, a lower
     /// trapezoid; restoring a triangle is the rank-one update
-    /// `L33' L33'^T = L33 L33^T + l_k l_k^T`, done with Givens-like rotations
-    /// that stay positive definite (no downdate, so no loss of definiteness).
+    /// `L33' L33'^T = L33 L33^T + l_k l_k^T`, done with Givens rotations
+    /// (an update, never a downdate, so the factor stays positive definite).
     pub(crate) fn delete(&mut self, k: usize) {
         self.rhs_ready = false;
         let (f, ld) = (self.dim, self.ld);
@@ -799,25 +799,27 @@ impl Factor {
         for c in 0..k {
             self.l.copy_within(c * ld + k + 1..c * ld + f, c * ld + k);
         }
-        // Columns after k move one left and one up.
-        for c in k + 1..f {
-            self.l.copy_within(c * ld + c..c * ld + f, (c - 1) * ld + c - 1);
-        }
-        // Rank-one update of the trailing m x m block at (k, k).
+        // Columns after k move one left and one up, rotated with `x` on the
+        // way. Each rotation takes its cosine and sine from `1 / r =
+        // sqrt(t) / t` (the root and the division side by side) and updates
+        // both vectors from their old values, so that one column's chain to
+        // the next is short.
         let x = &mut self.tmp[..m];
         for i in 0..m {
-            let col = &mut self.l[(k + i) * ld + k + i..(k + i) * ld + k + m];
-            let lii = col[0];
-            let xi = x[i];
-            let r = sqrt(lii * lii + xi * xi);
-            let c = r / lii;
-            let s = xi / lii;
+            let (c_new, c_old) = (k + i, k + i + 1);
+            let (left, right) = self.l.split_at_mut(c_old * ld);
+            let col = &mut left[c_new * ld + c_new..c_new * ld + k + m];
+            let old = &right[c_old..c_old + m - i];
+            let (lii, xi) = (old[0], x[i]);
+            let t = lii * lii + xi * xi;
+            let r = sqrt(t);
+            let inv_r = r * (1.0 / t);
+            let (c, s) = (lii * inv_r, xi * inv_r);
             col[0] = r;
-            let inv_c = 1.0 / c;
-            for (lji, xj) in col[1..].iter_mut().zip(x[i + 1..].iter_mut()) {
-                let v = (*lji + s * *xj) * inv_c;
-                *lji = v;
-                *xj = c * *xj - s * v;
+            for ((lji, &a), xj) in col[1..].iter_mut().zip(&old[1..]).zip(x[i + 1..].iter_mut()) {
+                let b = *xj;
+                *lji = c * a + s * b;
+                *xj = c * b - s * a;
             }
         }
         let var = self.order[k];
