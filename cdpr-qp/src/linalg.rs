@@ -140,29 +140,11 @@ fn cholesky_lanes<L: Lanes>(
                 update_block::<Pairs, 1>(Pairs, done, ld, at, r, col_a, col_b);
                 r += 2;
             }
-            if r < m && j > 0 {
-                // The last row, along row j + r of the finished columns: in
-                // two chains (even and odd columns), or its j dependent
-                // steps would outlast the register blocks above.
-                let rr = j + r;
-                let (before, last) = done.split_at((j - 1) * ld);
-                let mut two = before.chunks_exact(2 * ld);
-                let (mut a0, mut b0, mut a1, mut b1) = (col_a[r], col_b[r], 0.0, 0.0);
-                for cols in &mut two {
-                    let (c0, c1) = cols.split_at(ld);
-                    a0 -= c0[j] * c0[rr];
-                    b0 -= c0[j + 1] * c0[rr];
-                    a1 -= c1[j] * c1[rr];
-                    b1 -= c1[j + 1] * c1[rr];
-                }
-                if let Some(c0) = two.remainder().get(..ld) {
-                    a1 -= c0[j] * c0[rr];
-                    b1 -= c0[j + 1] * c0[rr];
-                }
-                a0 -= (last[j] * dp_last) * last[rr];
-                b0 -= (last[j + 1] * dp_last) * last[rr];
-                col_a[r] = a0 + a1;
-                col_b[r] = b0 + b1;
+            if r < m {
+                // The last row, along row j + r of the finished columns.
+                let [ta, tb] = row_terms::<2>(done, ld, (j, j + r), dp_last);
+                col_a[r] -= ta;
+                col_b[r] -= tb;
             }
             col_b[0] = upper;
             if j > 0 {
@@ -183,17 +165,12 @@ fn cholesky_lanes<L: Lanes>(
             }
             j += 2;
         } else {
-            // The last column: its diagonal and the carried rows below.
+            // The last column: its diagonal and the carried row below (at
+            // most one: the rows are padded to an even count).
             let col = &mut rest[j..rows];
             let diag = col[0];
-            let mut off = j;
-            for k in 0..j {
-                let ck = &done[off..off + m];
-                let t = ck[0] * if k + 1 == j { dp_last } else { 1.0 };
-                for (c, v) in col.iter_mut().zip(ck) {
-                    *c -= t * v;
-                }
-                off += ld;
+            for (i, c) in col.iter_mut().enumerate() {
+                *c -= row_terms::<1>(done, ld, (j, j + i), dp_last)[0];
             }
             if j > 0 {
                 let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + rows];
@@ -205,6 +182,42 @@ fn cholesky_lanes<L: Lanes>(
         }
     }
     Ok(())
+}
+
+/// `sum_k (l_k[j + c] s_k) l_k[rr]` for the target columns `j + c`, `c <
+/// C`, over the `j` finished columns `l_k` of `done` (`s_k = 1`, but
+/// `dp_last` for the last one, still unscaled): one row of the column
+/// update, for the rows past the register blocks. In two chains (even and
+/// odd columns), as its `j` dependent steps would outlast the blocks.
+#[inline(always)]
+fn row_terms<const C: usize>(
+    done: &[f64],
+    ld: usize,
+    (j, rr): (usize, usize),
+    dp_last: f64,
+) -> [f64; C] {
+    let (mut even, mut odd) = ([0.0; C], [0.0; C]);
+    if j == 0 {
+        return even;
+    }
+    let (before, last) = done.split_at((j - 1) * ld);
+    let mut two = before.chunks_exact(2 * ld);
+    for cols in &mut two {
+        let (c0, c1) = cols.split_at(ld);
+        for c in 0..C {
+            even[c] += c0[j + c] * c0[rr];
+            odd[c] += c1[j + c] * c1[rr];
+        }
+    }
+    if let Some(c0) = two.remainder().get(..ld) {
+        for c in 0..C {
+            odd[c] += c0[j + c] * c0[rr];
+        }
+    }
+    for c in 0..C {
+        even[c] += (last[j + c] * dp_last) * last[rr];
+    }
+    core::array::from_fn(|c| even[c] + odd[c])
 }
 
 /// Rows `r .. r + P W` (relative to row `j`) of target columns `j`
