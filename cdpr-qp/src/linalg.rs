@@ -76,11 +76,13 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize, ld: usize) -> Result<(), QpErr
 /// per-column slicing, no division for a chunk count).
 ///
 /// The pivots form a dependency chain, and at these sizes its latency, not
-/// the flops, sets the time. So each column's terms in the next columns are
-/// taken from the *unscaled* column `w = l l_jj` as `w_i w_k / p_j`: they
-/// wait for the division `1 / p_j` only, while the square root and the
-/// scaling run beside them (a column is scaled once the next step has read
-/// it).
+/// the flops, sets the time. So the two columns of a pair stay *unscaled*
+/// (`w = l l_jj`) through the next pair's step, their terms taken as
+/// `w_i w_k / p_j`: that step waits for the divisions `1 / p_j` only, while
+/// the square roots and the scaling run beside it. And the pair's two
+/// pivots come from its 2 x 2 block, as `p_b = det / p_a` with the block's
+/// determinant `det = p_a b_11 - a_10^2`, so that `1 / p_a` and
+/// `1 / p_b = p_a / det` run side by side instead of one after the other.
 pub(crate) fn cholesky_mapped(
     a: &mut [f64],
     rows: usize,
@@ -109,8 +111,11 @@ fn cholesky_lanes<L: Lanes>(
         }
     };
     let w = L::W;
-    // 1 / p of column j - 1, which is still unscaled (1 when j = 0).
-    let mut dp_last = 1.0;
+    // Scales the finished column k (from its diagonal down) by `s = 1 / p`.
+    let scale =
+        |a: &mut [f64], k: usize, s: f64| scale_column(l, &mut a[k * ld + k..k * ld + rows], s);
+    // 1 / p of columns j - 2 and j - 1, which are still unscaled.
+    let mut newest = (1.0, 1.0);
     let mut j = 0;
     while j < cols {
         let (done, rest) = a.split_at_mut(j * ld);
@@ -122,7 +127,7 @@ fn cholesky_lanes<L: Lanes>(
             // Row j of column j + 1 is in the strict upper triangle: the
             // blocks update it along with the rest and it is put back.
             let upper = col_b[0];
-            let at = (j, m, dp_last);
+            let at = (j, m, newest);
             let mut r = 0;
             while r + 4 * w <= m {
                 update_block::<L, 4>(l, done, ld, at, r, col_a, col_b);
@@ -142,26 +147,33 @@ fn cholesky_lanes<L: Lanes>(
             }
             if r < m {
                 // The last row, along row j + r of the finished columns.
-                let [ta, tb] = row_terms::<2>(done, ld, (j, j + r), dp_last);
+                let [ta, tb] = row_terms::<2>(done, ld, (j, j + r), newest);
                 col_a[r] -= ta;
                 col_b[r] -= tb;
             }
             col_b[0] = upper;
             if j > 0 {
-                let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + rows];
-                keep(j - 1, scale_column(l, last, dp_last));
+                // The previous pair has been read unscaled for the last time.
+                keep(j - 2, scale(done, j - 2, newest.0));
+                keep(j - 1, scale(done, j - 1, newest.1));
             }
-            let dp_a = 1.0 / check_pivot(col_a[0], cols, diag_a, || index_of(j))?;
-            let coef = col_a[1] * dp_a;
+            let p_a = check_pivot(col_a[0], cols, diag_a, || index_of(j))?;
+            let (a10, b11) = (col_a[1], col_b[1]);
+            let dp_a = 1.0 / p_a;
+            let det = p_a * b11 - a10 * a10;
+            let dp_b = p_a / det;
+            let coef = a10 * dp_a;
             let col_b = &mut col_b[1..];
             for (tb, x) in col_b.iter_mut().zip(&col_a[1..]) {
                 *tb -= coef * x;
             }
-            keep(j, scale_column(l, col_a, dp_a));
-            // Column j + 1 is checked now and scaled by the next step.
-            dp_last = 1.0 / check_pivot(col_b[0], cols, diag_b, || index_of(j + 1))?;
+            // The pivot from the same det as its reciprocal, so that the two
+            // agree to rounding.
+            col_b[0] = check_pivot(det * dp_a, cols, diag_b, || index_of(j + 1))?;
+            newest = (dp_a, dp_b);
             if j + 2 == cols {
-                keep(j + 1, scale_column(l, col_b, dp_last));
+                keep(j, scale_column(l, col_a, dp_a));
+                keep(j + 1, scale_column(l, col_b, dp_b));
             }
             j += 2;
         } else {
@@ -170,11 +182,11 @@ fn cholesky_lanes<L: Lanes>(
             let col = &mut rest[j..rows];
             let diag = col[0];
             for (i, c) in col.iter_mut().enumerate() {
-                *c -= row_terms::<1>(done, ld, (j, j + i), dp_last)[0];
+                *c -= row_terms::<1>(done, ld, (j, j + i), newest)[0];
             }
             if j > 0 {
-                let last = &mut done[(j - 1) * ld + j - 1..(j - 1) * ld + rows];
-                keep(j - 1, scale_column(l, last, dp_last));
+                keep(j - 2, scale(done, j - 2, newest.0));
+                keep(j - 1, scale(done, j - 1, newest.1));
             }
             let dp = 1.0 / check_pivot(col[0], cols, diag, || index_of(j))?;
             keep(j, scale_column(l, col, dp));
@@ -186,36 +198,34 @@ fn cholesky_lanes<L: Lanes>(
 
 /// `sum_k (l_k[j + c] s_k) l_k[rr]` for the target columns `j + c`, `c <
 /// C`, over the `j` finished columns `l_k` of `done` (`s_k = 1`, but
-/// `dp_last` for the last one, still unscaled): one row of the column
-/// update, for the rows past the register blocks. In two chains (even and
-/// odd columns), as its `j` dependent steps would outlast the blocks.
+/// `newest` for columns `j - 2` and `j - 1`, still unscaled): one row of
+/// the column update, for the rows past the register blocks. In two chains
+/// (even and odd columns), as its `j` dependent steps would outlast the
+/// blocks.
 #[inline(always)]
 fn row_terms<const C: usize>(
     done: &[f64],
     ld: usize,
     (j, rr): (usize, usize),
-    dp_last: f64,
+    newest: (f64, f64),
 ) -> [f64; C] {
     let (mut even, mut odd) = ([0.0; C], [0.0; C]);
     if j == 0 {
         return even;
     }
-    let (before, last) = done.split_at((j - 1) * ld);
-    let mut two = before.chunks_exact(2 * ld);
-    for cols in &mut two {
+    // j is even: the scaled columns come in whole pairs.
+    let (before, last_two) = done.split_at((j - 2) * ld);
+    for cols in before.chunks_exact(2 * ld) {
         let (c0, c1) = cols.split_at(ld);
         for c in 0..C {
             even[c] += c0[j + c] * c0[rr];
             odd[c] += c1[j + c] * c1[rr];
         }
     }
-    if let Some(c0) = two.remainder().get(..ld) {
-        for c in 0..C {
-            odd[c] += c0[j + c] * c0[rr];
-        }
-    }
+    let (c0, c1) = last_two.split_at(ld);
     for c in 0..C {
-        even[c] += (last[j + c] * dp_last) * last[rr];
+        even[c] += (c0[j + c] * newest.0) * c0[rr];
+        odd[c] += (c1[j + c] * newest.1) * c1[rr];
     }
     core::array::from_fn(|c| even[c] + odd[c])
 }
@@ -223,15 +233,16 @@ fn row_terms<const C: usize>(
 /// Rows `r .. r + P W` (relative to row `j`) of target columns `j`
 /// (`col_a`) and `j + 1` (`col_b`), both sliced from row `j`, minus their
 /// products with the `j` finished columns of `done`; `at = (j, rows - j,
-/// dp_last)`, column `j - 1` being unscaled and its terms multiplied by
-/// `dp_last`. The block of both columns stays in `2P` registers while the
-/// finished columns stream past; each broadcast feeds `P` multiply-adds.
+/// newest)`, columns `j - 2` and `j - 1` being unscaled and their terms
+/// multiplied by `newest`. The block of both columns stays in `2P`
+/// registers while the finished columns stream past; each broadcast feeds
+/// `P` multiply-adds.
 #[inline(always)]
 fn update_block<L: Lanes, const P: usize>(
     l: L,
     done: &[f64],
     ld: usize,
-    at: (usize, usize, f64),
+    at: (usize, usize, (f64, f64)),
     r: usize,
     col_a: &mut [f64],
     col_b: &mut [f64],
@@ -254,7 +265,7 @@ fn update_block<L: Lanes, const P: usize>(
             tb[q] = l.mul_sub_from(lb, vq, tb[q]);
         }
     }
-    let (j, m, dp_last) = at;
+    let (j, m, newest) = at;
     let w = L::W;
     let (rows_a, rows_b) = (&mut col_a[r..r + P * w], &mut col_b[r..r + P * w]);
     let mut ta = [l.zero(); P];
@@ -268,11 +279,14 @@ fn update_block<L: Lanes, const P: usize>(
         // check here instead of one per column.
         let (lo, hi) = (j + r, j + r + P * w);
         assert!(hi <= ld && j + 1 < ld && j + m <= ld);
-        let (before, last) = done.split_at((j - 1) * ld);
+        // The unscaled pair last: the chains wait for it only at their ends.
+        let (before, last_two) = done.split_at((j - 2) * ld);
         for col in before.chunks_exact(ld) {
             term::<L, P>(l, (col[j], col[j + 1], 1.0), &col[lo..hi], &mut ta, &mut tb);
         }
-        term::<L, P>(l, (last[j], last[j + 1], dp_last), &last[lo..hi], &mut ta, &mut tb);
+        let (c0, c1) = last_two.split_at(ld);
+        term::<L, P>(l, (c0[j], c0[j + 1], newest.0), &c0[lo..hi], &mut ta, &mut tb);
+        term::<L, P>(l, (c1[j], c1[j + 1], newest.1), &c1[lo..hi], &mut ta, &mut tb);
     }
     for q in 0..P {
         l.store(ta[q], &mut rows_a[q * w..]);
