@@ -86,6 +86,8 @@ pub(crate) struct Core {
     pub(crate) fresh: bool,
     /// Step in factor order.
     step: Vec<f64>,
+    /// Scratch: the step lengths of the ratio test, in factor order.
+    ratio: Vec<f64>,
     pub(crate) state: Vec<BoundState>,
     lock: Vec<u32>,
     lock_gen: u32,
@@ -126,6 +128,7 @@ impl Core {
             s: vec![0.0; cap_n],
             fresh: false,
             step: vec![0.0; cap_n],
+            ratio: vec![0.0; cap_n],
             state: vec![BoundState::Free; cap_n],
             lock: vec![0; cap_n],
             lock_gen: 1,
@@ -483,29 +486,40 @@ impl Core {
 
     /// Longest step in `[0, 1]` that keeps the free variables inside their
     /// bounds, and the first bound met. Ties go to the smallest variable index.
-    fn ratio_test(&self) -> (f64, Option<(usize, usize, BoundState)>) {
-        let mut alpha = 1.0;
-        let mut block: Option<(usize, usize, BoundState)> = None;
-        for (k, &i) in self.factor.order().iter().enumerate() {
-            let pk = self.step[k];
-            let (t, side) = if pk < 0.0 && self.lo[i] > f64::NEG_INFINITY {
-                ((self.lo[i] - self.x[i]) / pk, BoundState::Lower)
-            } else if pk > 0.0 && self.hi[i] < f64::INFINITY {
-                ((self.hi[i] - self.x[i]) / pk, BoundState::Upper)
+    ///
+    /// In two passes: every step length first, without branches, so that
+    /// the divisions overlap instead of each one holding up a branch on its
+    /// result; then the shortest and, among equals, the smallest index.
+    fn ratio_test(&mut self) -> (f64, Option<(usize, usize, BoundState)>) {
+        let n = self.n;
+        let (x, lo, hi) = (&self.x[..n], &self.lo[..n], &self.hi[..n]);
+        let f = self.factor.dim();
+        let (order, step, t) = (self.factor.order(), &self.step[..f], &mut self.ratio[..f]);
+        for ((tk, &i), &pk) in t.iter_mut().zip(order).zip(step) {
+            let bound = if pk < 0.0 { lo[i] } else { hi[i] };
+            let len = (bound - x[i]) / pk;
+            // A zero step or an infinite bound never blocks; rounding may
+            // put x a hair outside its bound, which reads as 0.
+            let blocks = ((pk < 0.0) | (pk > 0.0)) & bound.is_finite();
+            *tk = if !blocks {
+                f64::INFINITY
+            } else if len > 0.0 {
+                len
             } else {
-                continue;
+                0.0
             };
-            let t = t.max(0.0);
-            let better = match block {
-                None => t < alpha,
-                Some((_, bi, _)) => t < alpha || (t == alpha && i < bi),
-            };
-            if better {
-                alpha = t;
-                block = Some((k, i, side));
+        }
+        let alpha = t.iter().fold(1.0, |a: f64, &v| if v < a { v } else { a });
+        let mut block: Option<(usize, usize)> = None;
+        if alpha < 1.0 {
+            for (k, (&tk, &i)) in t.iter().zip(order).enumerate() {
+                if tk == alpha && block.is_none_or(|(_, bi)| i < bi) {
+                    block = Some((k, i));
+                }
             }
         }
-        (alpha, block)
+        let side = |k: usize| if step[k] < 0.0 { BoundState::Lower } else { BoundState::Upper };
+        (alpha, block.map(|(k, i)| (k, i, side(k))))
     }
 
     /// Bound with the most negative signed multiplier beyond the rounding
