@@ -527,18 +527,22 @@ impl Core {
     /// decrease are only chosen if nothing else is (anti-cycling).
     fn pick_drop(&self) -> Option<usize> {
         let tk = self.tol_k();
+        let n = self.n;
+        // Slices of length n: the loop carries no bounds check.
+        let (state, res, s, lock) =
+            (&self.state[..n], &self.res[..n], &self.s[..n], &self.lock[..n]);
         let mut best: Option<(usize, f64)> = None;
         let mut best_locked: Option<(usize, f64)> = None;
-        for i in 0..self.n {
-            let sigma = match self.state[i] {
-                BoundState::Lower => self.res[i],
-                BoundState::Upper => -self.res[i],
+        for i in 0..n {
+            let sigma = match state[i] {
+                BoundState::Lower => res[i],
+                BoundState::Upper => -res[i],
                 _ => continue,
             };
-            if sigma >= -tk * self.s[i] {
+            if sigma >= -tk * s[i] {
                 continue;
             }
-            let slot = if self.lock[i] == self.lock_gen { &mut best_locked } else { &mut best };
+            let slot = if lock[i] == self.lock_gen { &mut best_locked } else { &mut best };
             if slot.is_none_or(|(_, v)| sigma < v) {
                 *slot = Some((i, sigma));
             }

@@ -547,16 +547,17 @@ fn gemv_block<L: Lanes, const P: usize>(
     for q in 0..P {
         even[q] = l.load(&d[r + q * w..]);
     }
-    let mut off = r;
-    let mut j = 0;
-    while j + 2 <= n {
-        column::<L, P>(l, &h[off..off + rows], x[j], &mut even);
-        column::<L, P>(l, &h[off + n..off + n + rows], x[j + 1], &mut odd);
-        off += 2 * n;
-        j += 2;
+    // Whole columns (pairs of them) by exact chunks, and the block's rows
+    // checked once here: the loop then carries no bounds check.
+    assert!(r + rows <= n && h.len() >= n * n && x.len() >= n);
+    let mut pairs = h[..n * n].chunks_exact(2 * n).zip(x[..n].chunks_exact(2));
+    for (cols, xs) in &mut pairs {
+        let (c0, c1) = cols.split_at(n);
+        column::<L, P>(l, &c0[r..r + rows], xs[0], &mut even);
+        column::<L, P>(l, &c1[r..r + rows], xs[1], &mut odd);
     }
-    if j < n {
-        column::<L, P>(l, &h[off..off + rows], x[j], &mut even);
+    if n % 2 == 1 {
+        column::<L, P>(l, &h[(n - 1) * n + r..(n - 1) * n + r + rows], x[n - 1], &mut even);
     }
     for q in 0..P {
         l.store(l.add(even[q], odd[q]), &mut y[r + q * w..]);
