@@ -596,19 +596,20 @@ fn forward_dinv_lanes<L: Lanes>(
         v[k] = w0;
         v[k + 1] = w1;
         let below = k + 2;
-        let (rows, c0, c1) = (&mut v[below..], &c0[below..], &c1[below..]);
-        let len = rows.len();
-        let mut i = 0;
-        while i + L::W <= len {
-            forward_rows(lanes, rows, c0, c1, w0, w1, i);
-            i += L::W;
+        // By exact chunks of the three equally long vectors: no bounds
+        // checks in the loop.
+        let mut rows = v[below..].chunks_exact_mut(L::W);
+        let (mut a, mut b) = (c0[below..].chunks_exact(L::W), c1[below..].chunks_exact(L::W));
+        for ((r, a), b) in (&mut rows).zip(&mut a).zip(&mut b) {
+            forward_rows(lanes, r, a, b, w0, w1);
         }
-        if L::W > 2 && i + 2 <= len {
-            forward_rows(Pairs, rows, c0, c1, w0, w1, i);
-            i += 2;
+        let (mut r, mut a, mut b) = (rows.into_remainder(), a.remainder(), b.remainder());
+        if L::W > 2 && r.len() >= 2 {
+            forward_rows(Pairs, r, a, b, w0, w1);
+            (r, a, b) = (&mut r[2..], &a[2..], &b[2..]);
         }
-        if i < len {
-            rows[i] -= w0 * c0[i] + w1 * c1[i];
+        if let (Some(r), Some(a), Some(b)) = (r.first_mut(), a.first(), b.first()) {
+            *r -= w0 * a + w1 * b;
         }
         k += 2;
     }
@@ -617,29 +618,21 @@ fn forward_dinv_lanes<L: Lanes>(
     }
 }
 
-/// `rows[i..i + W] -= w0 c0[i..] + w1 c1[i..]`.
+/// `rows[..W] -= w0 c0[..W] + w1 c1[..W]`.
 #[inline(always)]
-fn forward_rows<L: Lanes>(
-    l: L,
-    rows: &mut [f64],
-    c0: &[f64],
-    c1: &[f64],
-    w0: f64,
-    w1: f64,
-    i: usize,
-) {
-    let t = l.load(&rows[i..]);
-    let t = l.mul_sub_from(l.splat(w0), l.load(&c0[i..]), t);
-    let t = l.mul_sub_from(l.splat(w1), l.load(&c1[i..]), t);
-    l.store(t, &mut rows[i..]);
+fn forward_rows<L: Lanes>(l: L, rows: &mut [f64], c0: &[f64], c1: &[f64], w0: f64, w1: f64) {
+    let t = l.load(rows);
+    let t = l.mul_sub_from(l.splat(w0), l.load(c0), t);
+    let t = l.mul_sub_from(l.splat(w1), l.load(c1), t);
+    l.store(t, rows);
 }
 
 /// `(s0, s1) += (c0[i..i + W], c1[i..i + W]) * w[i..i + W]`, lane by lane.
 #[inline(always)]
-fn backward_rows<L: Lanes>(l: L, w: &[f64], c0: &[f64], c1: &[f64], i: usize, s: &mut [L::V; 2]) {
-    let t = l.load(&w[i..]);
-    s[0] = l.mul_add(l.load(&c0[i..]), t, s[0]);
-    s[1] = l.mul_add(l.load(&c1[i..]), t, s[1]);
+fn backward_rows<L: Lanes>(l: L, w: &[f64], c0: &[f64], c1: &[f64], s: &mut [L::V; 2]) {
+    let t = l.load(w);
+    s[0] = l.mul_add(l.load(c0), t, s[0]);
+    s[1] = l.mul_add(l.load(c1), t, s[1]);
 }
 
 /// Largest free block whose refactorisation carries the gradient along.
@@ -900,24 +893,25 @@ impl Factor {
             let (hi, lo) = (k - 1, k - 2);
             let (c0, c1) = (&l[lo * ld..lo * ld + f], &l[hi * ld..hi * ld + f]);
             let older = (k + 2).min(f);
-            let (done, b0, b1) = (&w[older..], &c0[older..], &c1[older..]);
-            let len = done.len();
+            // By exact chunks of the three equally long vectors: no bounds
+            // checks in the loop.
+            let mut done = w[older..].chunks_exact(L::W);
+            let (mut a, mut b) = (c0[older..].chunks_exact(L::W), c1[older..].chunks_exact(L::W));
             let mut s = [lanes.zero(); 2];
             let mut s2 = [f64x2::ZERO; 2];
-            let mut i = 0;
-            while i + L::W <= len {
-                backward_rows(lanes, done, b0, b1, i, &mut s);
-                i += L::W;
+            for ((t, a), b) in (&mut done).zip(&mut a).zip(&mut b) {
+                backward_rows(lanes, t, a, b, &mut s);
             }
-            if L::W > 2 && i + 2 <= len {
-                backward_rows(Pairs, done, b0, b1, i, &mut s2);
-                i += 2;
+            let (mut t, mut a, mut b) = (done.remainder(), a.remainder(), b.remainder());
+            if L::W > 2 && t.len() >= 2 {
+                backward_rows(Pairs, t, a, b, &mut s2);
+                (t, a, b) = (&t[2..], &a[2..], &b[2..]);
             }
             let mut d0 = lanes.sum(s[0]) + Pairs.sum(s2[0]);
             let mut d1 = lanes.sum(s[1]) + Pairs.sum(s2[1]);
-            if i < len {
-                d0 += b0[i] * done[i];
-                d1 += b1[i] * done[i];
+            if let (Some(t), Some(a), Some(b)) = (t.first(), a.first(), b.first()) {
+                d0 += a * t;
+                d1 += b * t;
             }
             // Row k + 1 was found before row k in the step before.
             for r in (k..older).rev() {
