@@ -196,6 +196,20 @@ fn cholesky_lanes<L: Lanes>(
     Ok(())
 }
 
+/// The consecutive `len`-long pieces of `a` (columns, or pairs of them),
+/// each known to be exactly `len` long: unlike `chunks_exact`, no division
+/// for the count up front, and unlike `chunks`, no bounds check on the
+/// pieces' entries below `len`.
+#[inline(always)]
+fn pieces(a: &[f64], len: usize) -> impl Iterator<Item = &[f64]> {
+    let mut rest = a;
+    core::iter::from_fn(move || {
+        let (piece, tail) = rest.split_at_checked(len)?;
+        rest = tail;
+        Some(piece)
+    })
+}
+
 /// `sum_k (l_k[j + c] s_k) l_k[rr]` for the target columns `j + c`, `c <
 /// C`, over the `j` finished columns `l_k` of `done` (`s_k = 1`, but
 /// `newest` for columns `j - 2` and `j - 1`, still unscaled): one row of
@@ -215,7 +229,7 @@ fn row_terms<const C: usize>(
     }
     // j is even: the scaled columns come in whole pairs.
     let (before, last_two) = done.split_at((j - 2) * ld);
-    for cols in before.chunks_exact(2 * ld) {
+    for cols in pieces(before, 2 * ld) {
         let (c0, c1) = cols.split_at(ld);
         for c in 0..C {
             even[c] += c0[j + c] * c0[rr];
@@ -281,7 +295,7 @@ fn update_block<L: Lanes, const P: usize>(
         assert!(hi <= ld && j + 1 < ld && j + m <= ld);
         // The unscaled pair last: the chains wait for it only at their ends.
         let (before, last_two) = done.split_at((j - 2) * ld);
-        for col in before.chunks_exact(ld) {
+        for col in pieces(before, ld) {
             term::<L, P>(l, (col[j], col[j + 1], 1.0), &col[lo..hi], &mut ta, &mut tb);
         }
         let (c0, c1) = last_two.split_at(ld);
@@ -550,7 +564,7 @@ fn gemv_block<L: Lanes, const P: usize>(
     // Whole columns (pairs of them) by exact chunks, and the block's rows
     // checked once here: the loop then carries no bounds check.
     assert!(r + rows <= n && h.len() >= n * n && x.len() >= n);
-    let mut pairs = h[..n * n].chunks_exact(2 * n).zip(x[..n].chunks_exact(2));
+    let mut pairs = pieces(&h[..n * n], 2 * n).zip(x[..n].chunks_exact(2));
     for (cols, xs) in &mut pairs {
         let (c0, c1) = cols.split_at(n);
         column::<L, P>(l, &c0[r..r + rows], xs[0], &mut even);
