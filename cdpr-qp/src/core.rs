@@ -43,13 +43,6 @@ macro_rules! forward_to_core {
 }
 pub(crate) use forward_to_core;
 
-/// `max(a, b)` for numbers known not to be NaN: one `maxsd`, where
-/// `f64::max` pays for its NaN rules with a compare and a blend.
-#[inline(always)]
-fn max_num(a: f64, b: f64) -> f64 {
-    if b > a { b } else { a }
-}
-
 /// Length of the working-set history used to detect cycling of the paper's method.
 const HISTORY: usize = 32;
 
@@ -86,8 +79,9 @@ pub(crate) struct Core {
     pub(crate) fresh: bool,
     /// Step in factor order.
     step: Vec<f64>,
-    /// Scratch: the step lengths of the ratio test, in factor order.
-    ratio: Vec<f64>,
+    /// Scratch: the step lengths of the ratio test (in factor order), the
+    /// report's wrong-signed multipliers.
+    scratch: Vec<f64>,
     pub(crate) state: Vec<BoundState>,
     lock: Vec<u32>,
     lock_gen: u32,
@@ -128,7 +122,7 @@ impl Core {
             s: vec![0.0; cap_n],
             fresh: false,
             step: vec![0.0; cap_n],
-            ratio: vec![0.0; cap_n],
+            scratch: vec![0.0; cap_n],
             state: vec![BoundState::Free; cap_n],
             lock: vec![0; cap_n],
             lock_gen: 1,
@@ -494,7 +488,7 @@ impl Core {
         let n = self.n;
         let (x, lo, hi) = (&self.x[..n], &self.lo[..n], &self.hi[..n]);
         let f = self.factor.dim();
-        let (order, step, t) = (self.factor.order(), &self.step[..f], &mut self.ratio[..f]);
+        let (order, step, t) = (self.factor.order(), &self.step[..f], &mut self.scratch[..f]);
         for ((tk, &i), &pk) in t.iter_mut().zip(order).zip(step) {
             let bound = if pk < 0.0 { lo[i] } else { hi[i] };
             let len = (bound - x[i]) / pk;
@@ -729,38 +723,31 @@ impl Core {
         if !self.fresh {
             self.refresh();
         }
-        let mut kkt = Kkt::default();
-        let mut obj = 0.0;
-        // Every slice has length n: the indexed loop carries one induction
-        // variable and no bounds checks.
-        let (x, lo, hi, state) = (&self.x[..n], &self.lo[..n], &self.hi[..n], &self.state[..n]);
-        let (res, g, d, z_out) = (&self.res[..n], &self.g[..n], &self.d[..n], &mut self.sol.z[..n]);
+        // The multipliers and their wrong-signed parts, then the measures
+        // in registers. Per state (in declaration order): whether the bound
+        // is held, and the sign a multiplier must not have.
+        const HELD: [f64; 4] = [0.0, 1.0, 1.0, 1.0];
+        const WRONG_SIGN: [f64; 4] = [0.0, -1.0, 1.0, 0.0];
+        let (res, state) = (&self.res[..n], &self.state[..n]);
+        let (z, wrong) = (&mut self.sol.z[..n], &mut self.scratch[..n]);
         for i in 0..n {
-            let (xi, l, u, st, r) = (x[i], lo[i], hi[i], state[i], res[i]);
-            let z = if st.is_active() { r } else { 0.0 };
-            z_out[i] = z;
-            kkt.stationarity = max_num(kkt.stationarity, (r - z).abs());
-            kkt.feasibility = max_num(max_num(kkt.feasibility, l - xi), xi - u);
-            // Distance to the bound the multiplier's sign points at; an
-            // infinite one (a multiplier on a missing bound) reads as NaN
-            // or inf and is reported as inf.
-            let comp = if z > 0.0 {
-                z * (xi - l)
-            } else if z < 0.0 {
-                -z * (u - xi)
-            } else {
-                0.0
-            };
-            kkt.complementarity =
-                max_num(kkt.complementarity, if comp.is_nan() { f64::INFINITY } else { comp });
-            let wrong = match st {
-                BoundState::Lower => -z,
-                BoundState::Upper => z,
-                _ => 0.0,
-            };
-            kkt.dual_sign = max_num(kkt.dual_sign, wrong);
-            obj += 0.5 * xi * (g[i] + d[i]);
+            let st = state[i] as usize;
+            // r or +0 (not -0).
+            z[i] = res[i] * HELD[st] + 0.0;
+            wrong[i] = z[i] * WRONG_SIGN[st];
         }
+        let [stationarity, feasibility, complementarity, dual_sign, obj] =
+            linalg::kkt_measures(linalg::KktRows {
+                x: &self.x[..n],
+                lo: &self.lo[..n],
+                hi: &self.hi[..n],
+                res,
+                z,
+                wrong,
+                g: &self.g[..n],
+                d: &self.d[..n],
+            });
+        let mut kkt = Kkt { stationarity, feasibility, complementarity, dual_sign };
         for k in 0..p {
             kkt.feasibility = kkt.feasibility.max(self.r[k].abs());
         }

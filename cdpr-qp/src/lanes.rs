@@ -26,7 +26,12 @@ pub(crate) trait Lanes: Copy {
     /// Into the first `W` elements of `s`.
     fn store(self, v: Self::V, s: &mut [f64]);
     fn add(self, a: Self::V, b: Self::V) -> Self::V;
+    fn sub(self, a: Self::V, b: Self::V) -> Self::V;
     fn mul(self, a: Self::V, b: Self::V) -> Self::V;
+    /// Lane-wise maximum, for lanes that hold no NaN.
+    fn max(self, a: Self::V, b: Self::V) -> Self::V;
+    /// `v` in the lanes where `c > 0`, and `+0` in the others.
+    fn where_positive(self, c: Self::V, v: Self::V) -> Self::V;
     /// `c + a b`, fused where the hardware has it.
     fn mul_add(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
     /// `c - a b`, fused where the hardware has it.
@@ -80,8 +85,20 @@ impl Lanes for Pairs {
         a + b
     }
     #[inline(always)]
+    fn sub(self, a: f64x2, b: f64x2) -> f64x2 {
+        a - b
+    }
+    #[inline(always)]
     fn mul(self, a: f64x2, b: f64x2) -> f64x2 {
         a * b
+    }
+    #[inline(always)]
+    fn max(self, a: f64x2, b: f64x2) -> f64x2 {
+        a.fast_max(b)
+    }
+    #[inline(always)]
+    fn where_positive(self, c: f64x2, v: f64x2) -> f64x2 {
+        v & c.simd_gt(f64x2::ZERO)
     }
     #[inline(always)]
     fn mul_add(self, a: f64x2, b: f64x2, c: f64x2) -> f64x2 {
@@ -162,8 +179,21 @@ impl Lanes for Quads {
         self.0.add_f64x4(a, b)
     }
     #[inline(always)]
+    fn sub(self, a: pulp::f64x4, b: pulp::f64x4) -> pulp::f64x4 {
+        self.0.sub_f64x4(a, b)
+    }
+    #[inline(always)]
     fn mul(self, a: pulp::f64x4, b: pulp::f64x4) -> pulp::f64x4 {
         self.0.mul_f64x4(a, b)
+    }
+    #[inline(always)]
+    fn max(self, a: pulp::f64x4, b: pulp::f64x4) -> pulp::f64x4 {
+        self.0.max_f64x4(a, b)
+    }
+    #[inline(always)]
+    fn where_positive(self, c: pulp::f64x4, v: pulp::f64x4) -> pulp::f64x4 {
+        let positive = self.0.cmp_gt_f64x4(c, self.zero());
+        self.0.select_f64x4(positive, v, self.zero())
     }
     #[inline(always)]
     fn mul_add(self, a: pulp::f64x4, b: pulp::f64x4, c: pulp::f64x4) -> pulp::f64x4 {

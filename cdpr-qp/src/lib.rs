@@ -84,8 +84,9 @@
 //!   before the factorisation. A small free block (up to 32 variables)
 //!   carries it as an extra row, which hands the first step its forward
 //!   solve `L^{-1} g_F`: at that size a separate forward solve costs more
-//!   than the extra row, as its steps wait on each other. Loading `H` copies its lower triangle mirrored, so that
-//!   the products run down whole columns.
+//!   than the extra row, as its steps wait on each other. Loading `H`
+//!   copies its lower triangle mirrored, so that the products run down
+//!   whole columns.
 //!
 //! # Kernels
 //!
@@ -95,6 +96,14 @@
 //! `pulp`'s safe feature dispatch, and two lanes (`wide`: SSE2, NEON)
 //! everywhere else. A baseline x86-64 build therefore uses AVX2 where the
 //! CPU has it. The two paths differ only in rounding.
+//!
+//! At MPC sizes (tens of variables) a solve waits on dependency chains
+//! more than on arithmetic, so the kernels order their work to keep those
+//! chains short: the backward solve adds the unknowns found last at the end
+//! of its dot products, the Cholesky takes both pivots of a column pair
+//! from its 2 x 2 block and scales columns beside the next pivots, and the
+//! ratio test computes every step length before it compares any. Their
+//! loops walk exact chunks, so that they carry no bounds checks.
 //!
 //! # The paper's method ([`Method::Paper`])
 //!

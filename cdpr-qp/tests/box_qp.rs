@@ -61,6 +61,48 @@ proptest! {
         prop_assert!(sol.kkt().feasibility == 0.0);
     }
 
+    /// The reported certificate is what an independent computation from the
+    /// returned point, multipliers and working set gives (the measures on
+    /// the bounds exactly, the gradient's to its rounding).
+    #[test]
+    fn certificate_matches_recomputation(n in 1usize..30, logk in 0.0f64..8.0, seed in any::<u64>()) {
+        let (h, d, lo, hi) = random_problem(n, 10f64.powf(logk), seed);
+        let (x, sol) = solve_cold(&h, &d, &lo, &hi);
+        let (z, active) = (sol.multipliers(), sol.active());
+        let hx = matvec(&h, n, &x);
+        let mut want = cdpr_qp::Kkt::default();
+        let (mut scale, mut obj) = (0.0f64, 0.0);
+        for i in 0..n {
+            let g = hx[i] + d[i];
+            scale = scale.max((0..n).map(|j| (h[j * n + i] * x[j]).abs()).sum::<f64>() + d[i].abs());
+            want.stationarity = want.stationarity.max((g - z[i]).abs());
+            want.feasibility = want.feasibility.max(lo[i] - x[i]).max(x[i] - hi[i]);
+            let comp = if z[i] > 0.0 {
+                z[i] * (x[i] - lo[i])
+            } else if z[i] < 0.0 {
+                -z[i] * (hi[i] - x[i])
+            } else {
+                0.0
+            };
+            want.complementarity = want.complementarity.max(comp);
+            let wrong = match active[i] {
+                BoundState::Lower => -z[i],
+                BoundState::Upper => z[i],
+                _ => 0.0,
+            };
+            want.dual_sign = want.dual_sign.max(wrong);
+            obj += 0.5 * x[i] * hx[i] + d[i] * x[i];
+        }
+        let got = sol.kkt();
+        let tol = 1e-12 * (1.0 + scale);
+        prop_assert!((got.stationarity - want.stationarity).abs() <= tol, "{got:?} vs {want:?}");
+        prop_assert_eq!(got.feasibility, want.feasibility);
+        prop_assert_eq!(got.complementarity, want.complementarity);
+        prop_assert_eq!(got.dual_sign, want.dual_sign);
+        let fx = sol.objective();
+        prop_assert!((fx - obj).abs() <= tol * (1.0 + x.iter().fold(0.0f64, |m, v| m.max(v.abs()))));
+    }
+
     /// CDPR-shaped MPC Hessians, kappa 1e2 .. 1e10, bounds [100, 400].
     #[test]
     fn kkt_cdpr_hessians(horizon in 1usize..6, logk in 2.0f64..10.0, seed in any::<u64>()) {
