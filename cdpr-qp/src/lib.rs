@@ -101,8 +101,9 @@
 //! more than on arithmetic, so the kernels order their work to keep those
 //! chains short: the backward solve adds the unknowns found last at the end
 //! of its dot products, the Cholesky takes both pivots of a column pair
-//! from its 2 x 2 block and scales columns beside the next pivots, and the
-//! ratio test computes every step length before it compares any. Their
+//! from its 2 x 2 block and scales columns beside the next pivots, the
+//! ratio test computes every step length before it compares any, and the
+//! KKT report, a solve's last work, takes its maxima in registers. Their
 //! loops walk exact chunks, so that they carry no bounds checks.
 //!
 //! # The paper's method ([`Method::Paper`])
