@@ -481,14 +481,28 @@ impl Core {
     /// Longest step in `[0, 1]` that keeps the free variables inside their
     /// bounds, and the first bound met. Ties go to the smallest variable index.
     ///
-    /// In two passes: every step length first, without branches, so that
-    /// the divisions overlap instead of each one holding up a branch on its
-    /// result; then the shortest and, among equals, the smallest index.
+    /// First, without a division, whether any bound is met before the full
+    /// step: `(b - x) / p < 1` exactly when `b - x < p` (`p > 0`; `>` for
+    /// `p < 0`), as the division is correctly rounded. That is the usual
+    /// answer, and then there is nothing to divide. Otherwise every step
+    /// length, without branches, so that the divisions overlap instead of
+    /// each one holding up a branch on its result; then the shortest and,
+    /// among equals, the smallest index.
     fn ratio_test(&mut self) -> (f64, Option<(usize, usize, BoundState)>) {
         let n = self.n;
         let (x, lo, hi) = (&self.x[..n], &self.lo[..n], &self.hi[..n]);
         let f = self.factor.dim();
         let (order, step, t) = (self.factor.order(), &self.step[..f], &mut self.scratch[..f]);
+        let mut short = false;
+        for (&i, &pk) in order.iter().zip(step) {
+            let bound = if pk < 0.0 { lo[i] } else { hi[i] };
+            let room = bound - x[i];
+            let meets = ((pk < 0.0) & (room > pk)) | ((pk > 0.0) & (room < pk));
+            short |= meets & bound.is_finite();
+        }
+        if !short {
+            return (1.0, None);
+        }
         for ((tk, &i), &pk) in t.iter_mut().zip(order).zip(step) {
             let bound = if pk < 0.0 { lo[i] } else { hi[i] };
             let len = (bound - x[i]) / pk;
@@ -783,5 +797,42 @@ impl Core {
         let st = self.active_set(&mut iters, budget)?;
         self.finish(st, iters, fell_back);
         Ok(&self.sol)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The ratio test's division-free check: `(b - x) / p < 1` exactly when
+    /// `b - x < p` for `p > 0`, and when `b - x > p` for `p < 0` (the
+    /// division is correctly rounded), over magnitudes from subnormal to
+    /// huge and values a few ulps apart.
+    #[test]
+    fn step_shortening_needs_no_division() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut checked = 0;
+        for _ in 0..200_000 {
+            let bits = next();
+            let p = f64::from_bits(bits >> 2) * if bits & 1 == 0 { 1.0 } else { -1.0 };
+            let room = match next() % 4 {
+                // A few ulps from p, either side.
+                0 => f64::from_bits(p.to_bits().wrapping_add(next() % 9).wrapping_sub(4)),
+                1 => -p,
+                2 => p * 0.5f64.powi((next() % 80) as i32),
+                _ => f64::from_bits(next() >> 2) * if next() & 1 == 0 { 1.0 } else { -1.0 },
+            };
+            if !p.is_finite() || p == 0.0 || !room.is_finite() {
+                continue;
+            }
+            let short = if p > 0.0 { room < p } else { room > p };
+            assert_eq!(room / p < 1.0, short, "room {room:e} p {p:e}");
+            checked += 1;
+        }
+        assert!(checked > 100_000);
     }
 }
