@@ -493,22 +493,21 @@ impl Core {
         let (x, lo, hi) = (&self.x[..n], &self.lo[..n], &self.hi[..n]);
         let f = self.factor.dim();
         let (order, step, t) = (self.factor.order(), &self.step[..f], &mut self.scratch[..f]);
+        // The room to the bound the step heads for (infinite if there is
+        // none: x is finite), kept for the lengths.
         let mut short = false;
-        for (&i, &pk) in order.iter().zip(step) {
-            let bound = if pk < 0.0 { lo[i] } else { hi[i] };
-            let room = bound - x[i];
-            let meets = ((pk < 0.0) & (room > pk)) | ((pk > 0.0) & (room < pk));
-            short |= meets & bound.is_finite();
+        for ((room, &i), &pk) in t.iter_mut().zip(order).zip(step) {
+            *room = if pk < 0.0 { lo[i] } else { hi[i] } - x[i];
+            short |= ((pk < 0.0) & (*room > pk)) | ((pk > 0.0) & (*room < pk));
         }
         if !short {
             return (1.0, None);
         }
-        for ((tk, &i), &pk) in t.iter_mut().zip(order).zip(step) {
-            let bound = if pk < 0.0 { lo[i] } else { hi[i] };
-            let len = (bound - x[i]) / pk;
+        for (tk, &pk) in t.iter_mut().zip(step) {
+            let len = *tk / pk;
             // A zero step or an infinite bound never blocks; rounding may
             // put x a hair outside its bound, which reads as 0.
-            let blocks = ((pk < 0.0) | (pk > 0.0)) & bound.is_finite();
+            let blocks = ((pk < 0.0) | (pk > 0.0)) & tk.is_finite();
             *tk = if !blocks {
                 f64::INFINITY
             } else if len > 0.0 {
@@ -738,10 +737,19 @@ impl Core {
             self.refresh();
         }
         // The multipliers and their wrong-signed parts, then the measures
-        // in registers. Per state (in declaration order): whether the bound
-        // is held, and the sign a multiplier must not have.
-        const HELD: [f64; 4] = [0.0, 1.0, 1.0, 1.0];
-        const WRONG_SIGN: [f64; 4] = [0.0, -1.0, 1.0, 0.0];
+        // in registers. Per state: whether the bound is held, and the sign
+        // a multiplier must not have.
+        const HELD: [f64; 4] = {
+            let mut t = [1.0; 4];
+            t[BoundState::Free as usize] = 0.0;
+            t
+        };
+        const WRONG_SIGN: [f64; 4] = {
+            let mut t = [0.0; 4];
+            t[BoundState::Lower as usize] = -1.0;
+            t[BoundState::Upper as usize] = 1.0;
+            t
+        };
         let (res, state) = (&self.res[..n], &self.state[..n]);
         let (z, wrong) = (&mut self.sol.z[..n], &mut self.scratch[..n]);
         for i in 0..n {

@@ -715,7 +715,7 @@ fn forward_rows<L: Lanes>(l: L, rows: &mut [f64], c0: &[f64], c1: &[f64], w0: f6
     l.store(t, rows);
 }
 
-/// `(s0, s1) += (c0[i..i + W], c1[i..i + W]) * w[i..i + W]`, lane by lane.
+/// `(s0, s1) += (c0[..W], c1[..W]) * w[..W]`, lane by lane.
 #[inline(always)]
 fn backward_rows<L: Lanes>(l: L, w: &[f64], c0: &[f64], c1: &[f64], s: &mut [L::V; 2]) {
     let t = l.load(w);
