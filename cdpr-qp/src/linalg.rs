@@ -501,17 +501,19 @@ fn kkt_measures_lanes<L: Lanes>(l: L, rows: KktRows<'_>) -> [f64; 5] {
 /// triangle is never read), and sets `sums` to the row sums of `|H|`. The
 /// products with `H` then run down whole contiguous columns.
 ///
-/// By `W x W` blocks: each block below the diagonal is loaded once and
-/// stored twice, as it is and transposed in registers, and its absolute
-/// values are summed on the way; the last `n mod W` rows and columns
-/// element by element.
+/// By `W x W` blocks, one block row at a time: each block left of the
+/// diagonal is loaded once and stored twice, as it is and transposed in
+/// registers (the transpose into the block column above the diagonal, so
+/// those stores run down contiguous columns). The block row's sums of
+/// `|H|` stay in a register across the row; the last `n mod W` rows and
+/// columns go element by element.
 pub(crate) fn copy_mirrored(dst: &mut [f64], src: &[f64], n: usize, sums: &mut [f64]) {
     dispatch!(|l| copy_mirrored_lanes(l, dst, src, n, sums))
 }
 
 #[inline(always)]
 fn copy_mirrored_lanes<L: Lanes>(l: L, dst: &mut [f64], src: &[f64], n: usize, sums: &mut [f64]) {
-    /// `sum_c |column c|` of a block, as two chains.
+    /// `sum_c |column c|` of a block (its rows' sums), as two chains.
     #[inline(always)]
     fn abs_sum<L: Lanes>(l: L, b: L::Block) -> L::V {
         let (mut s0, mut s1) = (l.abs(l.column(b, 0)), l.abs(l.column(b, 1)));
@@ -526,36 +528,34 @@ fn copy_mirrored_lanes<L: Lanes>(l: L, dst: &mut [f64], src: &[f64], n: usize, s
     let (dst, src, sums) = (&mut dst[..n * n], &src[..n * n], &mut sums[..n]);
     let w = L::W;
     let full = n - n % w;
-    sums.fill(0.0);
-    let mut jb = 0;
-    while jb < full {
-        // Block column jb (its columns are `panel`, its copy `lower`; the
-        // mirrored blocks go to the columns on the right). Its rows' sums
-        // gather in a register.
-        let panel = &src[jb * n..(jb + w) * n];
-        let (left, right) = dst.split_at_mut((jb + w) * n);
-        let lower = &mut left[jb * n..];
-        let cols = l.load_block(&panel[jb..], n);
-        let diag = l.symmetric_from_lower(cols, l.transpose(cols));
-        l.store_block(diag, &mut lower[jb..], n);
-        let mut sums_j = abs_sum(l, diag);
-        let mut ib = jb + w;
-        while ib < full {
-            // Block (ib, jb) and its mirror (jb, ib).
-            let cols = l.load_block(&panel[ib..], n);
+    let mut ib = 0;
+    while ib < full {
+        // Block row ib: the blocks (ib, jb) left of the diagonal go to the
+        // same place in `dst`, their transposes (jb, ib) to `above`.
+        let (left, right) = dst.split_at_mut(ib * n);
+        let above = &mut right[..w * n];
+        let mut row_sums = l.zero();
+        let mut jb = 0;
+        while jb < ib {
+            let at = jb * n + ib;
+            let cols = l.load_block(&src[at..], n);
             let rows = l.transpose(cols);
-            l.store_block(cols, &mut lower[ib..], n);
-            l.store_block(rows, &mut right[(ib - jb - w) * n + jb..], n);
-            sums_j = l.add(sums_j, abs_sum(l, rows));
-            let sums_i = &mut sums[ib..ib + w];
-            l.store(l.add(l.load(sums_i), abs_sum(l, cols)), sums_i);
-            ib += w;
+            l.store_block(cols, &mut left[at..], n);
+            l.store_block(rows, &mut above[jb..], n);
+            row_sums = l.add(row_sums, abs_sum(l, cols));
+            // Rows jb.. were summed up to their diagonal in an earlier row.
+            let sums_j = &mut sums[jb..jb + w];
+            l.store(l.add(l.load(sums_j), abs_sum(l, rows)), sums_j);
+            jb += w;
         }
-        let sums_jb = &mut sums[jb..jb + w];
-        l.store(l.add(l.load(sums_jb), sums_j), sums_jb);
-        jb += w;
+        let cols = l.load_block(&src[ib * n + ib..], n);
+        let diag = l.symmetric_from_lower(cols, l.transpose(cols));
+        l.store_block(diag, &mut above[ib..], n);
+        // The first terms of these rows' sums.
+        l.store(l.add(row_sums, abs_sum(l, diag)), &mut sums[ib..ib + w]);
+        ib += w;
     }
-    // The last n mod W rows (below the blocks) and the trailing triangle.
+    sums[full..].fill(0.0);
     for c in 0..n {
         for r in full.max(c)..n {
             let v = src[c * n + r];
