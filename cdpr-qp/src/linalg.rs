@@ -571,10 +571,12 @@ fn copy_mirrored_lanes<L: Lanes>(l: L, dst: &mut [f64], src: &[f64], n: usize, s
 
 /// `y = d + H x` for a full (mirrored) column-major `n x n` `H`.
 ///
-/// Rows in blocks of four, two and one registers (then a pair and a last
-/// row), each block held in registers while the columns stream past; even
-/// and odd columns go to separate accumulators, so that consecutive
-/// multiply-adds do not wait on each other.
+/// Rows in blocks of six, four, two and one registers (then a pair and a
+/// last row), each block held in registers while the columns stream past;
+/// even and odd columns go to separate accumulators, so that consecutive
+/// multiply-adds do not wait on each other. Six registers (twelve
+/// accumulators) still leave room for the two broadcasts, and the fewer
+/// blocks, the fewer times each entry of `x` is broadcast.
 pub(crate) fn gemv(h: &[f64], n: usize, x: &[f64], d: &[f64], y: &mut [f64]) {
     dispatch!(|l| gemv_lanes(l, h, n, x, d, y))
 }
@@ -584,7 +586,11 @@ fn gemv_lanes<L: Lanes>(l: L, h: &[f64], n: usize, x: &[f64], d: &[f64], y: &mut
     let (h, x, d, y) = (&h[..n * n], &x[..n], &d[..n], &mut y[..n]);
     let w = L::W;
     let mut r = 0;
-    while r + 4 * w <= n {
+    while r + 6 * w <= n {
+        gemv_block::<L, 6>(l, (h, n, x, d), y, r);
+        r += 6 * w;
+    }
+    if r + 4 * w <= n {
         gemv_block::<L, 4>(l, (h, n, x, d), y, r);
         r += 4 * w;
     }
