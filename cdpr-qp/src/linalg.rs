@@ -802,25 +802,31 @@ impl Factor {
         self.pos.fill(NONE);
     }
 
-    /// Factors `H_FF` from scratch for the free variables `free` (in order).
-    /// `h` is the lower triangle of `H`, column-major, leading dimension `n`.
-    /// With a gradient `g` (length `n`) and at most [`CARRY_MAX`] free
-    /// variables, `L^{-1} g_F` is formed on the way as an extra row of the
-    /// factor, for [`Factor::take_forward_rhs`].
+    /// Factors `H_FF` from scratch for the variables `i < n` with
+    /// `is_free(i)`, in ascending order. `h` is the lower triangle of `H`,
+    /// column-major, leading dimension `n`. With a gradient `g` (length `n`)
+    /// and at most [`CARRY_MAX`] free variables, `L^{-1} g_F` is formed on
+    /// the way as an extra row of the factor, for
+    /// [`Factor::take_forward_rhs`].
     pub(crate) fn refactor(
         &mut self,
         h: &[f64],
         n: usize,
-        free: impl Iterator<Item = usize>,
+        is_free: impl Fn(usize) -> bool,
         g: Option<&[f64]>,
     ) -> Result<(), QpError> {
         self.clear();
-        for i in free {
-            self.pos[i] = self.dim;
-            self.order[self.dim] = i;
-            self.dim += 1;
+        // Listed without a branch on each variable: the free set has no
+        // pattern a predictor could learn.
+        let mut f = 0;
+        for i in 0..n {
+            let free = is_free(i);
+            self.order[f] = i;
+            self.pos[i] = if free { f } else { NONE };
+            f += free as usize;
         }
-        let (f, ld) = (self.dim, self.ld);
+        self.dim = f;
+        let ld = self.ld;
         // `free` is ascending, so H_FF's lower triangle is in H's lower triangle.
         for c in 0..f {
             let hc = &h[self.order[c] * n..self.order[c] * n + n];
@@ -1082,7 +1088,7 @@ impl Factor {
                 return Ok(());
             }
         }
-        self.refactor(h, n, (0..n).filter(|&i| is_free(i)), g)
+        self.refactor(h, n, is_free, g)
     }
 }
 
@@ -1144,7 +1150,7 @@ mod tests {
         let n = 9;
         let h = spd(n, 3);
         let mut f = Factor::new(n);
-        f.refactor(&h, n, [0, 2, 3, 5, 8].into_iter(), None).unwrap();
+        f.refactor(&h, n, |i| [0, 2, 3, 5, 8].contains(&i), None).unwrap();
         check_factor(&f, &h, n);
         f.delete(1);
         check_factor(&f, &h, n);
@@ -1166,7 +1172,7 @@ mod tests {
             let g: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
             let is_free = |i: usize| i % 4 != 1;
             let mut f = Factor::new(n);
-            f.refactor(&h, n, (0..n).filter(|&i| is_free(i)), Some(&g)).unwrap();
+            f.refactor(&h, n, is_free, Some(&g)).unwrap();
             let dim = f.dim();
             let mut w = alloc::vec![0.0; dim];
             let carried = f.take_forward_rhs(&mut w);
@@ -1184,11 +1190,11 @@ mod tests {
             }
             // Once only, and never after the factor or the gradient changed.
             assert!(!f.take_forward_rhs(&mut w));
-            f.refactor(&h, n, (0..n).filter(|&i| is_free(i)), Some(&g)).unwrap();
+            f.refactor(&h, n, is_free, Some(&g)).unwrap();
             f.forget_rhs();
             assert!(!f.take_forward_rhs(&mut w));
             for change in 0..2 {
-                f.refactor(&h, n, (0..n).filter(|&i| is_free(i)), Some(&g)).unwrap();
+                f.refactor(&h, n, is_free, Some(&g)).unwrap();
                 if change == 0 {
                     f.delete(0);
                 } else {
@@ -1306,7 +1312,7 @@ mod tests {
             for n in [2, 3, 4, 5, 7, 11, 16, 25, 30] {
                 let h = spd(n, 7 + n as u64);
                 let mut f = Factor::new(n);
-                f.refactor(&h, n, (0..n).filter(|i| i % 3 != 1), None).unwrap();
+                f.refactor(&h, n, |i| i % 3 != 1, None).unwrap();
                 if f.dim() > 2 {
                     f.delete(1);
                 }
