@@ -43,6 +43,16 @@ macro_rules! forward_to_core {
 }
 pub(crate) use forward_to_core;
 
+/// Per state, the sign a bound's multiplier must not have: `-1` at a lower
+/// bound, `+1` at an upper one, and 0 where there is no sign to keep (free,
+/// or fixed: either sign).
+const WRONG_SIGN: [f64; 4] = {
+    let mut t = [0.0; 4];
+    t[BoundState::Lower as usize] = -1.0;
+    t[BoundState::Upper as usize] = 1.0;
+    t
+};
+
 /// Length of the working-set history used to detect cycling of the paper's method.
 const HISTORY: usize = 32;
 
@@ -541,11 +551,10 @@ impl Core {
         let mut best: Option<(usize, f64)> = None;
         let mut best_locked: Option<(usize, f64)> = None;
         for i in 0..n {
-            let sigma = match state[i] {
-                BoundState::Lower => res[i],
-                BoundState::Upper => -res[i],
-                _ => continue,
-            };
+            // By table, not by a branch on the state: the states' pattern
+            // is anything, while a wrong-signed multiplier is rare. A free
+            // or fixed variable gets sigma = 0, which never qualifies.
+            let sigma = -(res[i] * WRONG_SIGN[state[i] as usize]);
             if sigma >= -tk * s[i] {
                 continue;
             }
@@ -737,17 +746,10 @@ impl Core {
             self.refresh();
         }
         // The multipliers and their wrong-signed parts, then the measures
-        // in registers. Per state: whether the bound is held, and the sign
-        // a multiplier must not have.
+        // in registers. Per state: whether the bound is held.
         const HELD: [f64; 4] = {
             let mut t = [1.0; 4];
             t[BoundState::Free as usize] = 0.0;
-            t
-        };
-        const WRONG_SIGN: [f64; 4] = {
-            let mut t = [0.0; 4];
-            t[BoundState::Lower as usize] = -1.0;
-            t[BoundState::Upper as usize] = 1.0;
             t
         };
         let (res, state) = (&self.res[..n], &self.state[..n]);
