@@ -79,7 +79,7 @@ pub(crate) struct Core {
     pub(crate) factor_valid: bool,
     pub(crate) loaded: bool,
     pub(crate) x: Vec<f64>,
-    /// Gradient `H x + d`.
+    /// Gradient `H x + d`, for `p > 0` (for `p = 0` it is `res`).
     g: Vec<f64>,
     /// Lagrangian gradient `g - A^T y` (tracked, see `exact`).
     res: Vec<f64>,
@@ -349,7 +349,9 @@ impl Core {
         if !self.fresh {
             self.refresh();
         }
-        let (state, g) = (&self.state, &self.g[..self.n]);
+        let n = self.n;
+        let g = if self.p == 0 { &self.res[..n] } else { &self.g[..n] };
+        let state = &self.state;
         let is_free = |i| state[i] == BoundState::Free;
         let r = self.factor.sync(&self.h, self.n, is_free, self.factor_valid, Some(g));
         self.factor_valid = r.is_ok();
@@ -362,9 +364,15 @@ impl Core {
     /// equality residual `r = b - A x`.
     fn refresh(&mut self) {
         let (n, p) = (self.n, self.p);
-        linalg::gemv(&self.h, n, &self.x, &self.d, &mut self.g);
         self.factor.forget_rhs();
-        self.res[..n].copy_from_slice(&self.g[..n]);
+        if p == 0 {
+            // Then the Lagrangian gradient is the gradient: `res` serves as
+            // both, and is read as the gradient where `p = 0`.
+            linalg::gemv(&self.h, n, &self.x, &self.d, &mut self.res);
+        } else {
+            linalg::gemv(&self.h, n, &self.x, &self.d, &mut self.g);
+            self.res[..n].copy_from_slice(&self.g[..n]);
+        }
         self.scales();
         if p > 0 {
             let a = &self.a[..p * n];
@@ -753,6 +761,7 @@ impl Core {
             t
         };
         let (res, state) = (&self.res[..n], &self.state[..n]);
+        let g = if p == 0 { res } else { &self.g[..n] };
         let (z, wrong) = (&mut self.sol.z[..n], &mut self.scratch[..n]);
         for i in 0..n {
             let st = state[i] as usize;
@@ -768,7 +777,7 @@ impl Core {
                 res,
                 z,
                 wrong,
-                g: &self.g[..n],
+                g,
                 d: &self.d[..n],
             });
         let mut kkt = Kkt { stationarity, feasibility, complementarity, dual_sign };
