@@ -827,13 +827,25 @@ impl Factor {
         }
         self.dim = f;
         let ld = self.ld;
-        // `free` is ascending, so H_FF's lower triangle is in H's lower triangle.
-        for c in 0..f {
-            let hc = &h[self.order[c] * n..self.order[c] * n + n];
-            let lc = &mut self.l[c * ld + c..c * ld + f];
-            for (t, &o) in lc.iter_mut().zip(&self.order[c..f]) {
-                *t = hc[o];
+        // The order is ascending, so H_FF's lower triangle is in H's lower
+        // triangle. Two columns at a time, which share the row indices.
+        let order = &self.order[..f];
+        let column = |c: usize| &h[order[c] * n..order[c] * n + n];
+        let mut c = 0;
+        while c + 2 <= f {
+            let (h0, h1) = (column(c), column(c + 1));
+            let (l0, l1) = self.l[c * ld..(c + 1) * ld + f].split_at_mut(ld);
+            l0[c] = h0[order[c]];
+            for ((t0, t1), &o) in
+                l0[c + 1..f].iter_mut().zip(&mut l1[c + 1..f]).zip(&order[c + 1..])
+            {
+                *t0 = h0[o];
+                *t1 = h1[o];
             }
+            c += 2;
+        }
+        if c < f {
+            self.l[c * ld + c] = column(c)[order[c]];
         }
         let rows = match g {
             Some(g) if f > 0 && f <= CARRY_MAX => {
