@@ -506,26 +506,33 @@ impl Core {
     /// length, without branches, so that the divisions overlap instead of
     /// each one holding up a branch on its result; then the shortest and,
     /// among equals, the smallest index.
+    ///
+    /// Neither pass picks the bound the step heads for by the step's sign:
+    /// that is a coin toss for the branch predictor (and the compiler
+    /// turns a select between the two bounds back into a branch). Both
+    /// bounds enter instead: the check tests each against its own sign,
+    /// and the length is the larger of the two, since the other bound's is
+    /// at most 0.
     fn ratio_test(&mut self) -> (f64, Option<(usize, usize, BoundState)>) {
         let n = self.n;
         let (x, lo, hi) = (&self.x[..n], &self.lo[..n], &self.hi[..n]);
         let f = self.factor.dim();
         let (order, step, t) = (self.factor.order(), &self.step[..f], &mut self.scratch[..f]);
-        // The room to the bound the step heads for (infinite if there is
-        // none: x is finite), kept for the lengths.
         let mut short = false;
-        for ((room, &i), &pk) in t.iter_mut().zip(order).zip(step) {
-            *room = if pk < 0.0 { lo[i] } else { hi[i] } - x[i];
-            short |= ((pk < 0.0) & (*room > pk)) | ((pk > 0.0) & (*room < pk));
+        for (&i, &pk) in order.iter().zip(step) {
+            let (to_lo, to_hi) = (lo[i] - x[i], hi[i] - x[i]);
+            short |= ((pk < 0.0) & (to_lo > pk)) | ((pk > 0.0) & (to_hi < pk));
         }
         if !short {
             return (1.0, None);
         }
-        for (tk, &pk) in t.iter_mut().zip(step) {
-            let len = *tk / pk;
-            // A zero step or an infinite bound never blocks; rounding may
-            // put x a hair outside its bound, which reads as 0.
-            let blocks = ((pk < 0.0) | (pk > 0.0)) & tk.is_finite();
+        for ((tk, &i), &pk) in t.iter_mut().zip(order).zip(step) {
+            let (to_lo, to_hi) = ((lo[i] - x[i]) / pk, (hi[i] - x[i]) / pk);
+            // +inf if the bound the step heads for is missing.
+            let len = if to_lo > to_hi { to_lo } else { to_hi };
+            // A zero step never blocks; rounding may put x a hair outside
+            // its bound, which reads as 0.
+            let blocks = (pk < 0.0) | (pk > 0.0);
             *tk = if !blocks {
                 f64::INFINITY
             } else if len > 0.0 {
