@@ -56,6 +56,56 @@ const WRONG_SIGN: [f64; 4] = {
 /// Length of the working-set history used to detect cycling of the paper's method.
 const HISTORY: usize = 32;
 
+/// Sets `(x, state)` from the guesses `(state, x)` of each variable `i`,
+/// made [`consistent`] with the bounds `lo`, `hi`.
+#[inline(always)]
+fn fill_consistent(
+    (x, state): (&mut [f64], &mut [BoundState]),
+    lo: &[f64],
+    hi: &[f64],
+    guess: impl Fn(usize) -> (BoundState, f64),
+) {
+    let n = x.len();
+    let (state, lo, hi) = (&mut state[..n], &lo[..n], &hi[..n]);
+    for i in 0..n {
+        let (st, v) = guess(i);
+        (state[i], x[i]) = consistent(st, v, lo[i], hi[i]);
+    }
+}
+
+/// A warm start's `(state, x)` for a variable with bounds `l`, `u`, made
+/// consistent with them: `l == u` is fixed, a state that names a missing
+/// bound is dropped (a fixed one falls back to a bound that exists), `x`
+/// goes on the bound an active variable holds, and a free one is clamped
+/// into its bounds (from 0 if it is not finite).
+#[inline(always)]
+fn consistent(st: BoundState, x: f64, l: f64, u: f64) -> (BoundState, f64) {
+    let st = match st {
+        _ if l == u => BoundState::Fixed,
+        BoundState::Fixed if l.is_finite() => BoundState::Lower,
+        BoundState::Fixed if u.is_finite() => BoundState::Upper,
+        BoundState::Lower if l.is_finite() => BoundState::Lower,
+        BoundState::Upper if u.is_finite() => BoundState::Upper,
+        _ => BoundState::Free,
+    };
+    let x = match st {
+        BoundState::Lower | BoundState::Fixed => l,
+        BoundState::Upper => u,
+        BoundState::Free => {
+            let v = if x.is_finite() { x } else { 0.0 };
+            // Not f64::clamp: it pays for NaN rules that cannot apply here.
+            if v < l {
+                l
+            } else if v > u {
+                u
+            } else {
+                v
+            }
+        }
+    };
+    (st, x)
+}
+
 #[derive(Debug, Clone)]
 pub(crate) struct Core {
     pub(crate) cap_n: usize,
@@ -245,41 +295,8 @@ impl Core {
 
     // ---------------------------------------------------------- warm start
 
-    /// Makes `state` consistent with the bounds and puts `x` on the bounds of
-    /// active variables and inside them elsewhere.
-    fn normalize(&mut self) {
-        let n = self.n;
-        let vars =
-            self.state[..n].iter_mut().zip(&mut self.x[..n]).zip(&self.lo[..n]).zip(&self.hi[..n]);
-        for (((st, x), &l), &u) in vars {
-            *st = match *st {
-                _ if l == u => BoundState::Fixed,
-                BoundState::Fixed if l.is_finite() => BoundState::Lower,
-                BoundState::Fixed if u.is_finite() => BoundState::Upper,
-                BoundState::Lower if l.is_finite() => BoundState::Lower,
-                BoundState::Upper if u.is_finite() => BoundState::Upper,
-                _ => BoundState::Free,
-            };
-            *x = match *st {
-                BoundState::Lower | BoundState::Fixed => l,
-                BoundState::Upper => u,
-                BoundState::Free => {
-                    let v = if x.is_finite() { *x } else { 0.0 };
-                    // Not f64::clamp: it pays for NaN rules that cannot
-                    // apply here.
-                    if v < l {
-                        l
-                    } else if v > u {
-                        u
-                    } else {
-                        v
-                    }
-                }
-            };
-        }
-    }
-
-    /// Sets `x` and `state` from a warm start.
+    /// Sets `x` and `state` from a warm start, made consistent with the
+    /// bounds (see [`consistent`]) on the way in.
     pub(crate) fn start(&mut self, warm: WarmStart<'_>) -> Result<(), QpError> {
         let n = self.n;
         self.fresh = false;
@@ -287,58 +304,47 @@ impl Core {
         if matches!(warm, WarmStart::Previous) && !self.sol.valid {
             warm = WarmStart::Cold;
         }
+        let (lo, hi) = (&self.lo[..n], &self.hi[..n]);
+        let out = (&mut self.x[..n], &mut self.state[..n]);
+        // A point alone starts with the bounds it lies on held.
+        let on_bound = |i: usize, v: f64| {
+            let v = v.clamp(lo[i], hi[i]);
+            let st = if v == lo[i] {
+                BoundState::Lower
+            } else if v == hi[i] {
+                BoundState::Upper
+            } else {
+                BoundState::Free
+            };
+            (st, v)
+        };
+        let sol = &self.sol;
         match warm {
             WarmStart::Cold => {
-                for i in 0..n {
-                    let hii = self.h[i * n + i];
-                    let v = if hii > 0.0 { -self.d[i] / hii } else { 0.0 };
-                    let v = v.clamp(self.lo[i], self.hi[i]);
-                    self.x[i] = v;
-                    self.state[i] = if v == self.lo[i] {
-                        BoundState::Lower
-                    } else if v == self.hi[i] {
-                        BoundState::Upper
-                    } else {
-                        BoundState::Free
-                    };
-                }
+                let (h, d) = (&self.h, &self.d);
+                fill_consistent(out, lo, hi, |i| {
+                    let hii = h[i * n + i];
+                    on_bound(i, if hii > 0.0 { -d[i] / hii } else { 0.0 })
+                });
             }
-            WarmStart::Previous => {
-                self.x[..n].copy_from_slice(&self.sol.x[..n]);
-                self.state[..n].copy_from_slice(&self.sol.active[..n]);
-            }
+            WarmStart::Previous => fill_consistent(out, lo, hi, |i| (sol.active[i], sol.x[i])),
             WarmStart::Primal(x0) => {
                 validate::len("warm", x0.len(), n)?;
-                for i in 0..n {
-                    let v = if x0[i].is_nan() { 0.0 } else { x0[i] };
-                    let v = v.clamp(self.lo[i], self.hi[i]);
-                    self.x[i] = v;
-                    self.state[i] = if v == self.lo[i] {
-                        BoundState::Lower
-                    } else if v == self.hi[i] {
-                        BoundState::Upper
-                    } else {
-                        BoundState::Free
-                    };
-                }
+                fill_consistent(out, lo, hi, |i| {
+                    on_bound(i, if x0[i].is_nan() { 0.0 } else { x0[i] })
+                });
             }
             WarmStart::PrimalActive(x0, st) => {
                 validate::len("warm", x0.len(), n)?;
                 validate::len("warm", st.len(), n)?;
-                self.state[..n].copy_from_slice(st);
-                self.x[..n].copy_from_slice(x0);
+                fill_consistent(out, lo, hi, |i| (st[i], x0[i]));
             }
             WarmStart::Active(st) => {
                 validate::len("warm", st.len(), n)?;
-                self.state[..n].copy_from_slice(st);
-                if self.sol.valid {
-                    self.x[..n].copy_from_slice(&self.sol.x[..n]);
-                } else {
-                    self.x[..n].fill(0.0);
-                }
+                let valid = sol.valid;
+                fill_consistent(out, lo, hi, |i| (st[i], if valid { sol.x[i] } else { 0.0 }));
             }
         }
-        self.normalize();
         Ok(())
     }
 
