@@ -173,6 +173,44 @@ proptest! {
         prop_assert!(max_abs_diff(&from_point, &cold) < tol);
     }
 
+    /// A warm start with any states and values (states naming a missing
+    /// bound, `Fixed` on a variable that is not fixed, `Lower`/`Upper`
+    /// where `lo == hi`, values outside the bounds, NaN and infinities) is
+    /// repaired and gives the cold-start solution, with a consistent final
+    /// working set.
+    #[test]
+    fn arbitrary_warm_starts_are_repaired(n in 1usize..25, seed in any::<u64>()) {
+        let (h, d, lo, hi) = random_problem(n, 1e4, seed);
+        let mut rng = TestRng::new(seed ^ 0x5eed);
+        let states = [BoundState::Free, BoundState::Lower, BoundState::Upper, BoundState::Fixed];
+        let st: Vec<BoundState> = (0..n).map(|_| states[(rng.next_u64() % 4) as usize]).collect();
+        let x0: Vec<f64> = (0..n)
+            .map(|_| match rng.next_u64() % 6 {
+                0 => f64::NAN,
+                1 => INF,
+                2 => -INF,
+                _ => rng.range(-5.0, 5.0),
+            })
+            .collect();
+        let cold = solve_cold(&h, &d, &lo, &hi).0;
+        let mut qp = BoxQp::new(n);
+        for warm in [WarmStart::PrimalActive(&x0, &st), WarmStart::Active(&st), WarmStart::Primal(&x0)] {
+            let sol = qp.solve(&h, &d, &lo, &hi, warm).unwrap();
+            prop_assert_eq!(sol.status(), Status::Optimal);
+            prop_assert!(max_abs_diff(sol.x(), &cold) < 1e-8, "{:e}", max_abs_diff(sol.x(), &cold));
+            for i in 0..n {
+                let (x, a) = (sol.x()[i], sol.active()[i]);
+                prop_assert!(lo[i] <= x && x <= hi[i]);
+                match a {
+                    BoundState::Fixed => prop_assert!(lo[i] == hi[i]),
+                    BoundState::Lower => prop_assert!(x == lo[i] && lo[i] < hi[i]),
+                    BoundState::Upper => prop_assert!(x == hi[i] && lo[i] < hi[i]),
+                    BoundState::Free => prop_assert!(lo[i] < hi[i]),
+                }
+            }
+        }
+    }
+
     /// Re-solving after update_h (a different H) matches a fresh solver.
     #[test]
     fn update_h_matches_fresh(n in 2usize..30, seed in any::<u64>()) {
