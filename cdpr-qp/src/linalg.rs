@@ -501,15 +501,21 @@ fn kkt_measures_lanes<L: Lanes>(l: L, rows: KktRows<'_>) -> [f64; 5] {
 /// triangle is never read), and sets `sums` to the row sums of `|H|`. The
 /// products with `H` then run down whole contiguous columns.
 ///
-/// By `W x W` blocks, one block row at a time: each block left of the
-/// diagonal is loaded once and stored twice, as it is and transposed in
-/// registers (the transpose into the block column above the diagonal, so
-/// those stores run down contiguous columns). The block row's sums of
-/// `|H|` stay in a register across the row; the last `n mod W` rows and
-/// columns go element by element.
+/// By `W x W` blocks: each block below the diagonal is loaded once and
+/// stored twice, as it is and transposed in registers, and its absolute
+/// values are summed on the way; the last `n mod W` rows and columns go
+/// element by element. A small `H` goes one block row at a time: the
+/// transposes are then stored down contiguous columns, and the row's sums
+/// stay in a register. A large one goes one block column at a time, so
+/// that `src` is read in order: by rows, a cache line of a column would
+/// be read in parts too far apart to stay in the cache.
 pub(crate) fn copy_mirrored(dst: &mut [f64], src: &[f64], n: usize, sums: &mut [f64]) {
     dispatch!(|l| copy_mirrored_lanes(l, dst, src, n, sums))
 }
+
+/// Largest `n` copied by block rows: `H` (32 KiB) then fits in the L1
+/// cache of current x86-64 and Arm cores.
+const MIRROR_BY_ROWS: usize = 64;
 
 #[inline(always)]
 fn copy_mirrored_lanes<L: Lanes>(l: L, dst: &mut [f64], src: &[f64], n: usize, sums: &mut [f64]) {
@@ -525,35 +531,71 @@ fn copy_mirrored_lanes<L: Lanes>(l: L, dst: &mut [f64], src: &[f64], n: usize, s
         }
         l.add(s0, s1)
     }
+    /// Block (ib, jb) below the diagonal, copied and mirrored to (jb, ib):
+    /// the sums of `|H|` it adds to rows ib.. and to rows jb...
+    #[inline(always)]
+    fn below<L: Lanes>(
+        l: L,
+        (dst, src, n): (&mut [f64], &[f64], usize),
+        ib: usize,
+        jb: usize,
+    ) -> (L::V, L::V) {
+        let at = jb * n + ib;
+        let cols = l.load_block(&src[at..], n);
+        let rows = l.transpose(cols);
+        l.store_block(cols, &mut dst[at..], n);
+        l.store_block(rows, &mut dst[ib * n + jb..], n);
+        (abs_sum(l, cols), abs_sum(l, rows))
+    }
+    /// Diagonal block jb, made symmetric from its lower triangle: its rows'
+    /// sums of `|H|`.
+    #[inline(always)]
+    fn diagonal<L: Lanes>(l: L, (dst, src, n): (&mut [f64], &[f64], usize), jb: usize) -> L::V {
+        let at = jb * n + jb;
+        let cols = l.load_block(&src[at..], n);
+        let diag = l.symmetric_from_lower(cols, l.transpose(cols));
+        l.store_block(diag, &mut dst[at..], n);
+        abs_sum(l, diag)
+    }
     let (dst, src, sums) = (&mut dst[..n * n], &src[..n * n], &mut sums[..n]);
     let w = L::W;
     let full = n - n % w;
-    let mut ib = 0;
-    while ib < full {
-        // Block row ib: the blocks (ib, jb) left of the diagonal go to the
-        // same place in `dst`, their transposes (jb, ib) to `above`.
-        let (left, right) = dst.split_at_mut(ib * n);
-        let above = &mut right[..w * n];
-        let mut row_sums = l.zero();
+    let add_to = |sums: &mut [f64], i: usize, v: L::V| {
+        let s = &mut sums[i..i + w];
+        l.store(l.add(l.load(s), v), s);
+    };
+    if n <= MIRROR_BY_ROWS {
+        let mut ib = 0;
+        while ib < full {
+            let mut row_sums = l.zero();
+            let mut jb = 0;
+            while jb < ib {
+                let (to_i, to_j) = below(l, (&mut *dst, src, n), ib, jb);
+                row_sums = l.add(row_sums, to_i);
+                // Rows jb.. were summed up to their diagonal in an earlier row.
+                add_to(sums, jb, to_j);
+                jb += w;
+            }
+            let to_i = diagonal(l, (&mut *dst, src, n), ib);
+            // The first terms of these rows' sums.
+            l.store(l.add(row_sums, to_i), &mut sums[ib..ib + w]);
+            ib += w;
+        }
+    } else {
+        sums.fill(0.0);
         let mut jb = 0;
-        while jb < ib {
-            let at = jb * n + ib;
-            let cols = l.load_block(&src[at..], n);
-            let rows = l.transpose(cols);
-            l.store_block(cols, &mut left[at..], n);
-            l.store_block(rows, &mut above[jb..], n);
-            row_sums = l.add(row_sums, abs_sum(l, cols));
-            // Rows jb.. were summed up to their diagonal in an earlier row.
-            let sums_j = &mut sums[jb..jb + w];
-            l.store(l.add(l.load(sums_j), abs_sum(l, rows)), sums_j);
+        while jb < full {
+            let mut col_sums = diagonal(l, (&mut *dst, src, n), jb);
+            let mut ib = jb + w;
+            while ib < full {
+                let (to_i, to_j) = below(l, (&mut *dst, src, n), ib, jb);
+                add_to(sums, ib, to_i);
+                col_sums = l.add(col_sums, to_j);
+                ib += w;
+            }
+            add_to(sums, jb, col_sums);
             jb += w;
         }
-        let cols = l.load_block(&src[ib * n + ib..], n);
-        let diag = l.symmetric_from_lower(cols, l.transpose(cols));
-        l.store_block(diag, &mut above[ib..], n);
-        // The first terms of these rows' sums.
-        l.store(l.add(row_sums, abs_sum(l, diag)), &mut sums[ib..ib + w]);
-        ib += w;
     }
     sums[full..].fill(0.0);
     for c in 0..n {
@@ -1286,7 +1328,8 @@ mod tests {
     #[test]
     fn mirrored_product_matches_naive() {
         fn check<L: Lanes>(l: L) {
-            for n in (1..=14).chain([23, 24, 25]) {
+            // Both traversals of the mirrored copy: up to MIRROR_BY_ROWS and past it.
+            for n in (1..=14).chain([23, 24, 25, 64, 65, 71]) {
                 let full = spd(n, 7 * n as u64);
                 // Lower triangle only; the strict upper one holds garbage.
                 let mut h = full.clone();
