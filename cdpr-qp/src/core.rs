@@ -533,9 +533,9 @@ impl Core {
             return (1.0, None);
         }
         for ((tk, &i), &pk) in t.iter_mut().zip(order).zip(step) {
-            let (to_lo, to_hi) = ((lo[i] - x[i]) / pk, (hi[i] - x[i]) / pk);
+            let (len_lo, len_hi) = ((lo[i] - x[i]) / pk, (hi[i] - x[i]) / pk);
             // +inf if the bound the step heads for is missing.
-            let len = if to_lo > to_hi { to_lo } else { to_hi };
+            let len = if len_lo > len_hi { len_lo } else { len_hi };
             // A zero step never blocks; rounding may put x a hair outside
             // its bound, which reads as 0.
             let blocks = (pk < 0.0) | (pk > 0.0);
@@ -574,14 +574,14 @@ impl Core {
         for i in 0..n {
             // By table, not by a branch on the state: the states' pattern
             // is anything, while a wrong-signed multiplier is rare. A free
-            // or fixed variable gets sigma = 0, which never qualifies.
+            // or fixed variable gets sigma = 0, which never qualifies (nor
+            // would a NaN).
             let sigma = -(res[i] * WRONG_SIGN[state[i] as usize]);
-            if sigma >= -tk * s[i] {
-                continue;
-            }
-            let slot = if lock[i] == self.lock_gen { &mut best_locked } else { &mut best };
-            if slot.is_none_or(|(_, v)| sigma < v) {
-                *slot = Some((i, sigma));
+            if sigma < -tk * s[i] {
+                let slot = if lock[i] == self.lock_gen { &mut best_locked } else { &mut best };
+                if slot.is_none_or(|(_, v)| sigma < v) {
+                    *slot = Some((i, sigma));
+                }
             }
         }
         best.or(best_locked).map(|(i, _)| i)
