@@ -106,6 +106,14 @@
 //! KKT report, a solve's last work, takes its maxima in registers. Their
 //! loops walk exact chunks, so that they carry no bounds checks.
 //!
+//! Nor do the loops over the variables branch on what the data happens to
+//! be: pricing reads a bound's sign from a table by its state, the ratio
+//! test compares against both bounds instead of picking one by the step's
+//! sign, and the free set is listed without a branch per variable. Such
+//! branches follow no pattern a predictor could learn (the working set is
+//! anything), and at these sizes their mispredictions cost more than the
+//! work around them.
+//!
 //! # The paper's method ([`Method::Paper`])
 //!
 //! The block method of the paper's appendix (eq. 12-13): solve the free
