@@ -9,7 +9,8 @@
 //! | [`kinematics`] | `cdpr-kinematics` | IK/FK, trajectories, tension distribution, workspace |
 //! | [`qp`] | `cdpr-qp` | exact dense QP solvers |
 //! | [`mpc`] | `cdpr-mpc` | the paper's MPC and classical baselines |
-//! | [`hw`] | `cdpr-hw` | hardware traits, tension loop, simulated plant, runner |
+//! | [`hw`] | `cdpr-hw` | hardware traits, tension loop, estimator, runner, supervisor |
+//! | [`sim`] | `cdpr-sim` | simulated plant, faults, replay, scenarios, experiments |
 //!
 //! ```
 //! let robot = cdpr::model::presets::hrpcable();
@@ -24,3 +25,4 @@ pub use cdpr_kinematics as kinematics;
 pub use cdpr_model as model;
 pub use cdpr_mpc as mpc;
 pub use cdpr_qp as qp;
+pub use cdpr_sim as sim;

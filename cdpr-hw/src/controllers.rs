@@ -1,6 +1,8 @@
 //! Simple controllers for tests, bring-up and examples.
 
-use cdpr_mpc::{ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus};
+use cdpr_kinematics::control::{
+    ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus,
+};
 use nalgebra::SVector;
 
 /// Commands constant tensions (for example the equilibrium distribution at a hover pose)

@@ -60,8 +60,8 @@ pub enum HwError {
 /// Shorthand for results of this crate.
 pub type Result<T, E = HwError> = core::result::Result<T, E>;
 
-/// Checks that `value` is finite and strictly positive.
-pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64> {
+/// Checks that `value` is finite and strictly positive; the error names `field`.
+pub fn positive(field: &'static str, value: f64) -> Result<f64> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
@@ -69,8 +69,8 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64> {
     }
 }
 
-/// Checks that `value` is finite and non-negative.
-pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<f64> {
+/// Checks that `value` is finite and non-negative; the error names `field`.
+pub fn non_negative(field: &'static str, value: f64) -> Result<f64> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {

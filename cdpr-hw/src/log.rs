@@ -4,7 +4,7 @@
 //! `BufWriter`, formatting floats with `zmij` (shortest round-trip, into a stack buffer)
 //! and the rest with `write!`, so the hot loop allocates nothing: the buffer is allocated once and flushed to the file in chunks of
 //! [`CSV_BUFFER`] bytes. The floats round-trip exactly, which the
-//! [`ReplayBackend`](crate::ReplayBackend) relies on.
+//! replay backend of `cdpr-sim` relies on.
 //!
 //! Columns (cables and axes counted from 1, pose and twist components named after the
 //! motion pattern, e.g. `px py pz alpha beta gamma` and `vx vy vz wx wy wz` for spatial):
@@ -30,8 +30,8 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
+use cdpr_kinematics::control::SolveStatus;
 use cdpr_model::MotionPattern;
-use cdpr_mpc::SolveStatus;
 use nalgebra::SVector;
 
 use crate::error::Result;

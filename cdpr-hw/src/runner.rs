@@ -7,14 +7,14 @@
 //! data), reads drives and load pins, runs the supervisor's feedback checks, estimates the
 //! pose by FK from the encoders, runs the controller when the tick is one of its sampling
 //! instants (its period must be a whole number of ticks), runs the tension loop and sends
-//! the motor velocities (zero once tripped). [`simulate`] does all of it in one call for a
+//! the motor velocities (zero once tripped). `cdpr_sim::simulate` does all of it in one call for a
 //! scenario.
 //!
 //! In [`RunMode::RealTime`] the runner waits on its [`Clock`] for each tick, measures the
 //! wake-up latency and period jitter, and counts an overrun (a missed deadline) for each
 //! tick whose work ends after the next tick's start. In [`RunMode::Simulation`] it runs as
 //! fast as the CPU allows; the clock then only times the controller, and deadlines are
-//! missed only through an injected [`Fault::ControllerStall`].
+//! missed only through injected controller stalls.
 //!
 //! Nothing in [`Runner::tick`] allocates: the reference window, the record buffer, the
 //! controller-time buffer and the CSV buffer are sized at construction.
@@ -22,18 +22,16 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use cdpr_kinematics::control::{Controller, ControllerInput, SolveStatus};
 use cdpr_kinematics::trajectory::{Reference, TrajectorySample};
+use cdpr_model::Robot;
 use cdpr_model::pose::rotation_log;
-use cdpr_model::{Robot, RobotModel};
-use cdpr_mpc::{Controller, ControllerInput, SolveStatus};
 use nalgebra::SVector;
 
 use crate::error::{HwError, Result, positive, rate_ratio};
 use crate::estimator::{EstimatorConfig, PoseEstimator};
-use crate::hardware::{Backend, Clock, ManualClock, MonotonicClock};
-use crate::limits::{AccelerationLimiter, VelocityLimiter};
+use crate::hardware::{Backend, Clock};
 use crate::log::{CsvLog, Record};
-use crate::plant::{Fault, PlantConfig, SimPlant};
 use crate::supervisor::{Supervisor, SupervisorConfig, Trip};
 use crate::tension::{TensionLoop, TensionLoopConfig};
 
@@ -424,18 +422,10 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         Ok(())
     }
 
-    /// Controller stalls to inject (from [`Fault::ControllerStall`]; other faults ignored).
-    pub fn inject_controller_stalls(&mut self, faults: &[Fault]) {
-        self.stalls = faults
-            .iter()
-            .filter_map(|f| {
-                if let Fault::ControllerStall { time, duration } = *f {
-                    Some((time, time + duration))
-                } else {
-                    None
-                }
-            })
-            .collect();
+    /// Controller stalls to inject: `[start, end)` intervals in which every sampling
+    /// instant is a missed deadline.
+    pub fn inject_controller_stalls(&mut self, stalls: &[(f64, f64)]) {
+        self.stalls = stalls.to_vec();
     }
 
     /// The tick period (s).
@@ -761,142 +751,4 @@ impl<const N: usize, const M: usize> Runner<N, M> {
             log_path: self.log_path,
         })
     }
-}
-
-/// How the controller's compute time is measured.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Timing {
-    /// With the wall clock ([`MonotonicClock`]).
-    #[default]
-    Wall,
-    /// Not at all ([`ManualClock`]: every time is 0), so that logs are byte-identical
-    /// between runs of the same seed.
-    Deterministic,
-}
-
-/// A complete simulated run: plant (with events and faults), runner settings, duration,
-/// logging.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Scenario<const N: usize, const M: usize> {
-    /// The plant (the truth), its start pose, events, faults and seed.
-    pub plant: PlantConfig<N, M>,
-    /// Runner settings (tension loop, estimator, supervisor, mode, log decimation).
-    pub runner: RunnerConfig,
-    /// The nominal model for estimation and feedforward; `None` uses the plant's (before
-    /// any payload).
-    pub nominal_model: Option<RobotModel>,
-    /// Run time (s).
-    pub duration: f64,
-    /// Where to write the CSV log, if anywhere.
-    pub log_path: Option<PathBuf>,
-    /// Keep the records in [`RunSummary::records`] (default true).
-    pub keep_records: bool,
-    /// Stop at the first trip (default false: hold until the end, logging the safe state).
-    pub stop_on_trip: bool,
-    /// How the controller is timed.
-    pub timing: Timing,
-    /// Acceleration limit of the command decorator (rad/s^2); `None` uses the plant's motor
-    /// limit.
-    pub command_acceleration_limit: Option<f64>,
-}
-
-impl<const N: usize, const M: usize> Scenario<N, M> {
-    /// A scenario of `duration` seconds on `plant` with default runner settings.
-    pub fn new(plant: PlantConfig<N, M>, duration: f64) -> Self {
-        Scenario {
-            plant,
-            runner: RunnerConfig::default(),
-            nominal_model: None,
-            duration,
-            log_path: None,
-            keep_records: true,
-            stop_on_trip: false,
-            timing: Timing::Wall,
-            command_acceleration_limit: None,
-        }
-    }
-}
-
-/// The simulated backend [`simulate`] uses: the plant behind the velocity and acceleration
-/// decorators.
-pub type SimBackend<const N: usize, const M: usize> =
-    VelocityLimiter<AccelerationLimiter<SimPlant<N, M>, M>, M>;
-
-/// Builds the decorated plant of a scenario.
-pub fn sim_backend<const N: usize, const M: usize>(
-    scenario: &Scenario<N, M>,
-) -> Result<SimBackend<N, M>> {
-    let plant = SimPlant::new(&scenario.plant)?;
-    let speed = scenario
-        .runner
-        .tension_loop
-        .speed_limit
-        .unwrap_or(plant.robot().model().winch.motor_speed_limit);
-    let accel =
-        scenario.command_acceleration_limit.unwrap_or(scenario.plant.motor.acceleration_limit);
-    let period = 1.0 / positive("tension_loop.rate", scenario.runner.tension_loop.rate)?;
-    VelocityLimiter::new(
-        AccelerationLimiter::new(plant, SVector::repeat(accel), period)?,
-        SVector::repeat(speed),
-    )
-}
-
-/// Runs a scenario in one call: builds the plant and the decorators, the runner for the
-/// nominal model, homes the estimator at the start pose, runs `controller` against
-/// `reference` for the scenario's duration, writes the CSV log, and returns the summary
-/// with the logged series.
-pub fn simulate<const N: usize, const M: usize, C, R>(
-    scenario: &Scenario<N, M>,
-    reference: &R,
-    controller: &mut C,
-) -> Result<RunSummary<N, M>>
-where
-    C: Controller<N, M>,
-    R: Reference<N>,
-{
-    let mut backend = sim_backend(scenario)?;
-    let nominal = Robot::<N, M>::new(
-        scenario.nominal_model.clone().unwrap_or_else(|| scenario.plant.model.clone()),
-    )?;
-    let mut runner = Runner::new(
-        nominal,
-        scenario.runner.clone(),
-        controller.period(),
-        controller.reference_len(),
-        scenario.duration,
-    )?;
-    runner.keep_records(scenario.keep_records);
-    runner.inject_controller_stalls(&scenario.plant.faults);
-    if let Some(path) = &scenario.log_path {
-        runner.log_to_csv(path)?;
-    }
-    let wall = std::time::Instant::now();
-    match scenario.timing {
-        Timing::Wall => {
-            let mut clock = MonotonicClock::new();
-            runner.start(&mut backend, &mut clock, &scenario.plant.start_pose)?;
-            runner.run(
-                &mut backend,
-                controller,
-                reference,
-                &mut clock,
-                scenario.duration,
-                scenario.stop_on_trip,
-            );
-        }
-        Timing::Deterministic => {
-            let mut clock = ManualClock::new();
-            runner.start(&mut backend, &mut clock, &scenario.plant.start_pose)?;
-            runner.run(
-                &mut backend,
-                controller,
-                reference,
-                &mut clock,
-                scenario.duration,
-                scenario.stop_on_trip,
-            );
-        }
-    }
-    let wall_time = wall.elapsed().as_secs_f64();
-    runner.finish(controller.name(), wall_time)
 }

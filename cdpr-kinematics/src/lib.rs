@@ -12,6 +12,8 @@
 //!   and a Levenberg-Marquardt fallback), twist estimation;
 //! * [`trajectory`]: quintic point-to-point moves, waypoint paths with dwells, sampling
 //!   and the MPC reference window;
+//! * [`control`]: the [`Controller`] interface that the MPC and the baselines implement
+//!   and that the runner and the simulator drive;
 //! * [`tension`]: tension distribution (closed form, improved closed form, QP, puncture,
 //!   barycentric) through a reusable [`TensionDistribution`];
 //! * `workspace` (feature `std`): workspace analysis.
@@ -56,6 +58,7 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod control;
 pub mod diff;
 pub mod error;
 pub mod fk;
@@ -71,6 +74,7 @@ pub mod workspace;
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
 
+pub use control::{ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus};
 pub use diff::{
     CableKinematics, cable_accelerations, cable_kinematics, cable_velocities, length_jacobian,
     wrench_matrix_rate,

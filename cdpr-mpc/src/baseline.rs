@@ -23,9 +23,11 @@ use cdpr_model::Robot;
 use cdpr_model::pose::rotation_log;
 use nalgebra::{SVector, Vector6};
 
-use crate::controller::{ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus};
 use crate::prediction::all_finite;
 use crate::settings::{DEFAULT_SAMPLING_TIME, SettingsError, check_tension_limits};
+use cdpr_kinematics::control::{
+    ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus,
+};
 
 /// What happens to tensions outside the limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -303,9 +305,7 @@ impl<const N: usize, const M: usize> Controller<N, M> for ComputedTorque<N, M> {
             .map_err(ControlError::TensionDistribution)?;
         let tau = result.tensions;
         if !all_finite(tau.as_slice()) {
-            return Err(ControlError::Solver {
-                reason: alloc::string::String::from("non-finite tensions"),
-            });
+            return Err(ControlError::NonFiniteOutput { what: "tensions" });
         }
         let excess = (0..M).fold(0.0f64, |m, i| {
             m.max(self.tension_min[i] - tau[i]).max(tau[i] - self.tension_max[i])

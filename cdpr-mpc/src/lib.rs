@@ -50,13 +50,15 @@ extern crate std;
 
 pub mod baseline;
 pub mod condense;
-pub mod controller;
 pub mod mpc;
 pub mod prediction;
 pub mod settings;
 
 pub use baseline::{BaselineReport, ComputedTorque, ComputedTorqueSettings, LimitHandling};
-pub use controller::{ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus};
+/// The controller interface, defined in `cdpr-kinematics` (re-exported for convenience).
+pub use cdpr_kinematics::control::{
+    ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus,
+};
 pub use mpc::{Mpc, MpcDiagnostics, PredictedTrajectory};
 pub use settings::{LimitProblem, MpcSettings, PreviousTensions, SettingsError, StateWeights};
 

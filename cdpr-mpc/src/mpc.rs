@@ -8,9 +8,11 @@ use cdpr_qp::{BoxQp, QpSolver, Settings as QpSettings, Status, WarmStart};
 use nalgebra::SVector;
 
 use crate::condense::Condenser;
-use crate::controller::{ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus};
 use crate::prediction::{HorizonCoefficients, Linearisation, all_finite, non_finite_model};
 use crate::settings::{MpcSettings, PreviousTensions, SettingsError};
+use cdpr_kinematics::control::{
+    ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus,
+};
 
 /// Details of the last QP solve, beyond [`ControllerOutput`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -268,9 +270,7 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
         let sol = self.qp.resolve(WarmStart::Primal(&self.warm)).map_err(ControlError::Qp)?;
         let x = sol.x();
         if !all_finite(x) {
-            return Err(ControlError::Solver {
-                reason: alloc::string::String::from("non-finite QP solution"),
-            });
+            return Err(ControlError::NonFiniteOutput { what: "QP solution" });
         }
         let status = match sol.status() {
             Status::Optimal => SolveStatus::Optimal,

@@ -11,10 +11,10 @@
 
 use std::time::Instant;
 
-use cdpr_hw::{PlantConfig, Scenario, SimPlant, Timing, simulate};
 use cdpr_kinematics::trajectory::Path;
 use cdpr_model::{MotionPattern, presets};
 use cdpr_mpc::Mpc;
+use cdpr_sim::{PlantConfig, SimPlant, Simulation, Timing, simulate};
 use nalgebra::SVector;
 
 fn pose(x: f64, z: f64) -> SVector<f64, 6> {
@@ -51,7 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for _ in 0..runs {
         for (k, (_, times)) in variants.iter_mut().enumerate() {
             let mut scenario =
-                Scenario::new(PlantConfig::new(model.clone(), pose(0.0, 1.0)), duration);
+                Simulation::new(PlantConfig::new(model.clone(), pose(0.0, 1.0)), duration);
             scenario.timing = Timing::Wall;
             scenario.keep_records = k == 1;
             scenario.log_path = (k == 2).then(|| log.clone());

@@ -48,11 +48,11 @@ use cdpr_model::{Robot, RobotModel, solve_spd};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use crate::error::{HwError, Result, non_negative, positive};
-use crate::hardware::{
+use crate::rng::Rng;
+use cdpr_hw::hardware::{
     AxisState, Backend, DriveFault, DriveFeedback, GroundTruth, TensionReading, TensionSensors,
     WinchDrives, controlword_towards,
 };
-use crate::rng::Rng;
 
 /// The winch drives' velocity loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -936,7 +936,7 @@ impl<const N: usize, const M: usize> WinchDrives<M> for SimPlant<N, M> {
         for i in 0..M {
             if self.axis_state[i].is_fault() {
                 self.axis_state[i] =
-                    AxisState::Fault.after_controlword(crate::hardware::controlword::FAULT_RESET);
+                    AxisState::Fault.after_controlword(cdpr_hw::hardware::controlword::FAULT_RESET);
                 self.error_code[i] = 0;
             }
         }

@@ -1,10 +1,12 @@
 //! Shared helpers of the integration tests.
 #![allow(dead_code)]
 
-use cdpr_hw::equilibrium_tensions;
+use cdpr_kinematics::control::{
+    ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus,
+};
 use cdpr_kinematics::trajectory::{Reference, TrajectorySample};
 use cdpr_model::{Robot, RobotModel, presets};
-use cdpr_mpc::{ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus};
+use cdpr_sim::equilibrium_tensions;
 use nalgebra::SVector;
 
 pub type X = SVector<f64, 6>;

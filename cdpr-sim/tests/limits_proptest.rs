@@ -5,9 +5,10 @@
 mod common;
 
 use cdpr_hw::{
-    AccelerationLimiter, Backend, DriveFault, DriveFeedback, GroundTruth, ManualClock, PlantConfig,
-    Runner, RunnerConfig, SimPlant, TensionReading, TensionSensors, VelocityLimiter, WinchDrives,
+    AccelerationLimiter, Backend, DriveFault, DriveFeedback, GroundTruth, ManualClock, Runner,
+    RunnerConfig, TensionReading, TensionSensors, VelocityLimiter, WinchDrives,
 };
+use cdpr_sim::{PlantConfig, SimPlant};
 use common::*;
 use nalgebra::SVector;
 use proptest::prelude::*;

@@ -7,10 +7,13 @@
 //! cargo run --release -p cdpr-hw --example tension_tuning
 //! ```
 
-use cdpr_hw::{PlantConfig, Scenario, TensionLoopConfig, Timing, equilibrium_tensions, simulate};
+use cdpr_hw::TensionLoopConfig;
+use cdpr_kinematics::control::{
+    ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus,
+};
 use cdpr_kinematics::trajectory::{Reference, TrajectorySample};
 use cdpr_model::{Robot, presets};
-use cdpr_mpc::{ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus};
+use cdpr_sim::{PlantConfig, Simulation, Timing, equilibrium_tensions, simulate};
 use nalgebra::SVector;
 
 struct Hover(SVector<f64, 6>);
@@ -75,9 +78,9 @@ fn step_response(
     let model = presets::hrpcable();
     let robot = Robot::<6, 8>::new(model.clone())?;
     let before = equilibrium_tensions(&robot, &start, &SVector::zeros())?;
-    let after = cdpr_hw::plant::null_space_step(&robot, &start, &before, 30.0)?;
+    let after = cdpr_sim::plant::null_space_step(&robot, &start, &before, 30.0)?;
     let at = 0.1;
-    let mut scenario = Scenario::new(PlantConfig::new(model, start).noise_free(), 0.6);
+    let mut scenario = Simulation::new(PlantConfig::new(model, start).noise_free(), 0.6);
     scenario.timing = Timing::Deterministic;
     scenario.runner.tension_loop =
         TensionLoopConfig { proportional: p, integral: i, ..Default::default() };

@@ -1,6 +1,6 @@
 //! A backend that plays a recorded log, for tests and offline studies.
 //!
-//! It reads the runner's own CSV ([`crate::log`]): at [`Backend::advance_to`]`(t)` it
+//! It reads the runner's own CSV ([`cdpr_hw::log`]): at [`Backend::advance_to`]`(t)` it
 //! selects the last record at or before `t` and serves its motor positions, velocities and
 //! measured tensions (a NaN tension reads as an invalid sensor); the drives are always
 //! *operation enabled*. The commands it receives are stored (in a buffer allocated at
@@ -12,11 +12,11 @@ use nalgebra::SVector;
 use cdpr_model::MotionPattern;
 
 use crate::error::{HwError, Result};
-use crate::hardware::{
+use cdpr_hw::hardware::{
     AxisState, Backend, DriveFault, DriveFeedback, GroundTruth, TensionReading, TensionSensors,
     WinchDrives,
 };
-use crate::log::{Record, csv_header};
+use cdpr_hw::log::{Record, csv_header};
 
 /// One recorded instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,7 +107,7 @@ impl<const N: usize, const M: usize> ReplayBackend<N, M> {
                 parse_err(1, format!("missing column `{name}` (expected a {pattern} log with {M} cables: {expected})"))
             })
         };
-        let pose_names = crate::log::pose_names(pattern);
+        let pose_names = cdpr_hw::log::pose_names(pattern);
         if pose_names.len() != N {
             return Err(parse_err(
                 1,

@@ -1,9 +1,10 @@
 //! The paper's three experiments (`--quick` versions) and tension-limit compliance over
 //! random scenarios, on the simulated HRPCable.
 
-use cdpr::experiments::{ControllerKind, RunOptions, RunReport, Scenario, run_fixed};
-use cdpr::hw::RunSummary;
-use cdpr::model::presets;
+use cdpr_hw::RunSummary;
+use cdpr_model::presets;
+use cdpr_sim::Scenario;
+use cdpr_sim::experiments::{ControllerKind, RunOptions, RunReport, run_fixed};
 use proptest::prelude::*;
 
 /// A `--quick` run of a built-in scenario on HRPCable.
@@ -101,7 +102,7 @@ fn short_scenario(target: [f64; 3], limits: (f64, f64)) -> Scenario {
         tension_max: limits.1,
         start: vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
         initial_dwell: 0.2,
-        segments: vec![cdpr::experiments::scenario::Segment {
+        segments: vec![cdpr_sim::scenario::Segment {
             to: vec![target[0], target[1], target[2], 0.0, 0.0, 0.0],
             duration: 1.0,
             dwell: 0.3,

@@ -1,8 +1,15 @@
-//! The interface every outer-loop controller implements, so that the runner of `cdpr-hw`
-//! can drive the MPC and the baselines alike.
+//! The interface every outer-loop controller implements: what it sees at a sampling
+//! instant ([`ControllerInput`]), what it returns ([`ControllerOutput`]) and how it fails
+//! ([`ControlError`]).
+//!
+//! It sits here, next to [`Reference`](crate::trajectory::Reference), so that the crates
+//! that *run* controllers (the real-time runner of `cdpr-hw`, the simulator of `cdpr-sim`)
+//! and the crates that *implement* them (the MPC and baselines of `cdpr-mpc`, or a user's
+//! own) depend on the interface only, never on each other.
 
-use cdpr_kinematics::trajectory::TrajectorySample;
 use nalgebra::SVector;
+
+use crate::trajectory::TrajectorySample;
 
 /// What the controller sees at one sampling instant.
 #[derive(Debug, Clone, Copy)]
@@ -70,19 +77,19 @@ pub enum ControlError {
         reason: &'static str,
     },
     /// The model could not be evaluated (e.g. a singular pose).
-    #[error("model error: {0}")]
-    Model(cdpr_model::ModelError),
+    #[error(transparent)]
+    Model(#[from] cdpr_model::ModelError),
     /// The QP solver rejected its problem or failed to factorise it.
-    #[error("QP error: {0}")]
-    Qp(cdpr_qp::QpError),
+    #[error(transparent)]
+    Qp(#[from] cdpr_qp::QpError),
     /// The tension distribution rejected its input.
-    #[error("tension distribution error: {0}")]
-    TensionDistribution(cdpr_kinematics::KinematicsError),
-    /// The solver failed.
-    #[error("solver error: {reason}")]
-    Solver {
-        /// Why.
-        reason: alloc::string::String,
+    #[error(transparent)]
+    TensionDistribution(#[from] crate::KinematicsError),
+    /// A solver returned a non-finite result.
+    #[error("non-finite {what}")]
+    NonFiniteOutput {
+        /// What was not finite (for example `QP solution`).
+        what: &'static str,
     },
 }
 

@@ -4,10 +4,10 @@
 //! cargo run --release -p cdpr-hw --example quickstart
 //! ```
 
-use cdpr_hw::{Fault, Payload, PlantConfig, PlantEvent, Scenario, simulate};
 use cdpr_kinematics::trajectory::Path;
 use cdpr_model::{MotionPattern, presets};
 use cdpr_mpc::Mpc;
+use cdpr_sim::{Fault, Payload, PlantConfig, PlantEvent, Simulation, simulate};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -29,7 +29,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }));
     plant.faults.push(Fault::ControllerStall { time: 4.5, duration: 0.1 });
 
-    let mut scenario = Scenario::new(plant, 5.0);
+    let mut scenario = Simulation::new(plant, 5.0);
     scenario.log_path = Some("target/cdpr-hw-example.csv".into());
 
     let mut mpc = Mpc::hrpcable()?;

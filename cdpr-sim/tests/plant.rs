@@ -3,11 +3,11 @@
 
 mod common;
 
-use cdpr_hw::{
-    EncoderConfig, Fault, Payload, PlantConfig, PlantEvent, SimPlant, TensionSensors, WinchDrives,
-    equilibrium_tensions,
-};
+use cdpr_hw::{TensionSensors, WinchDrives};
 use cdpr_model::{Robot, RobotModel};
+use cdpr_sim::{
+    EncoderConfig, Fault, Payload, PlantConfig, PlantEvent, SimPlant, equilibrium_tensions,
+};
 use common::*;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -183,7 +183,7 @@ fn plant_acceleration_matches_cdpr_model_forward_dynamics() {
     });
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
     assert!((plant.robot().model().platform.mass - 30.0305).abs() < 1e-12);
-    let mut rng = cdpr_hw::Rng::new(3);
+    let mut rng = cdpr_sim::Rng::new(3);
     for _ in 0..20 {
         let dx = X::from_fn(|k, _| (rng.uniform() - 0.5) * if k < 3 { 2e-4 } else { 0.4 });
         let tw = X::from_fn(|_, _| rng.uniform() - 0.5);

@@ -3,17 +3,16 @@
 
 mod common;
 
-use cdpr_hw::{
-    ConstantTensions, CsvLog, Fault, ManualClock, Payload, PlantConfig, PlantEvent, Runner,
-    RunnerConfig, Scenario, sim_backend,
-};
+use cdpr_hw::{ConstantTensions, CsvLog, ManualClock, Runner, RunnerConfig};
+use cdpr_kinematics::control::Controller;
 use cdpr_kinematics::trajectory::Path;
 use cdpr_model::MotionPattern;
-use cdpr_mpc::{Controller, Mpc};
+use cdpr_mpc::Mpc;
+use cdpr_sim::{Fault, Payload, PlantConfig, PlantEvent, Simulation, sim_backend};
 use common::*;
 use nalgebra::{Matrix3, Vector3};
 
-fn scenario() -> Scenario<6, 8> {
+fn scenario() -> Simulation<6, 8> {
     let mut cfg = PlantConfig::new(model(), start());
     cfg.events.push(PlantEvent::Payload(Payload {
         time: 0.1,
@@ -27,7 +26,7 @@ fn scenario() -> Scenario<6, 8> {
         wrench: X::new(5.0, 0.0, 0.0, 0.0, 0.0, 0.0),
     });
     cfg.faults.push(Fault::ControllerStall { time: 0.8, duration: 0.1 });
-    Scenario::new(cfg, 1.0)
+    Simulation::new(cfg, 1.0)
 }
 
 fn measure_ticks<C: Controller<6, 8>>(controller: &mut C) -> u64 {
@@ -41,7 +40,7 @@ fn measure_ticks<C: Controller<6, 8>>(controller: &mut C) -> u64 {
         1.0,
     )
     .unwrap();
-    runner.inject_controller_stalls(&scenario.plant.faults);
+    runner.inject_controller_stalls(&cdpr_sim::simulate::controller_stalls(&scenario.plant.faults));
     let log = std::env::temp_dir().join(format!(
         "cdpr-hw-alloc-{}-{}.csv",
         std::process::id(),
@@ -92,9 +91,9 @@ fn runner_ticks_with_the_mpc_do_not_allocate() {
 fn csv_rows_do_not_allocate() {
     let s = {
         let mut c = ConstantTensions::new(hold_tensions(&start()), 0.01);
-        let mut sc = Scenario::new(PlantConfig::new(model(), start()), 0.01);
-        sc.timing = cdpr_hw::Timing::Deterministic;
-        cdpr_hw::simulate(&sc, &Hover(start()), &mut c).unwrap()
+        let mut sc = Simulation::new(PlantConfig::new(model(), start()), 0.01);
+        sc.timing = cdpr_sim::Timing::Deterministic;
+        cdpr_sim::simulate(&sc, &Hover(start()), &mut c).unwrap()
     };
     let mut log = CsvLog::new(Vec::with_capacity(1 << 16), MotionPattern::Spatial, 8).unwrap();
     let info = allocation_counter::measure(|| {

@@ -3,15 +3,16 @@
 
 mod common;
 
-use cdpr_hw::plant::null_space_step;
 use cdpr_hw::tension::TUNED_SETTLING_TIME;
 use cdpr_hw::{
-    ConstantTensions, EncoderConfig, EstimatorConfig, ManualClock, PlantConfig, PoseEstimator,
-    ReplayBackend, RunMode, Runner, RunnerConfig, Scenario, SimPlant, Timing, simulate,
+    ConstantTensions, EstimatorConfig, ManualClock, PoseEstimator, RunMode, Runner, RunnerConfig,
 };
+use cdpr_kinematics::control::{ControlError, Controller, ControllerInput, ControllerOutput};
 use cdpr_kinematics::trajectory::{Path, Reference};
 use cdpr_model::MotionPattern;
-use cdpr_mpc::{ControlError, Controller, ControllerInput, ControllerOutput, Mpc};
+use cdpr_mpc::Mpc;
+use cdpr_sim::plant::null_space_step;
+use cdpr_sim::{EncoderConfig, PlantConfig, ReplayBackend, SimPlant, Simulation, Timing, simulate};
 use common::*;
 use nalgebra::SMatrix;
 
@@ -25,7 +26,7 @@ fn hover_with_equilibrium_tensions_stays() {
     // Noise-free: the plant starts in equilibrium, the tension loop sees zero error, and
     // the platform must not move.
     let mut c = ConstantTensions::new(hold_tensions(&x), 0.01);
-    let mut scenario = Scenario::new(PlantConfig::new(model(), x).noise_free(), 2.0);
+    let mut scenario = Simulation::new(PlantConfig::new(model(), x).noise_free(), 2.0);
     scenario.timing = Timing::Deterministic;
     let s = simulate(&scenario, &Hover(x), &mut c).unwrap();
     assert!(s.trip.is_none(), "{:?}", s.trip);
@@ -38,7 +39,8 @@ fn hover_with_equilibrium_tensions_stays() {
     // geometric stiffness of the tensions (about sum tau_i / l_i = 480 N/m): it wanders by
     // a fraction of a millimetre, and nothing trips.
     let mut c = ConstantTensions::new(hold_tensions(&x), 0.01);
-    let s = simulate(&Scenario::new(PlantConfig::new(model(), x), 2.0), &Hover(x), &mut c).unwrap();
+    let s =
+        simulate(&Simulation::new(PlantConfig::new(model(), x), 2.0), &Hover(x), &mut c).unwrap();
     assert!(s.trip.is_none(), "{:?}", s.trip);
     let t = s.tracking.unwrap();
     assert!(t.max_translation < 2e-3 && t.max_orientation < 0.5f64.to_radians(), "{t:?}");
@@ -67,7 +69,7 @@ fn tension_step_settles_within_the_documented_time() {
     let w = robot().wrench_matrix(&x);
     assert!((w * (after - before)).norm() < 1e-9);
     assert!(((after - before).amax() - 30.0).abs() < 1e-9);
-    let mut scenario = Scenario::new(PlantConfig::new(model(), x).noise_free(), 0.5);
+    let mut scenario = Simulation::new(PlantConfig::new(model(), x).noise_free(), 0.5);
     scenario.timing = Timing::Deterministic;
     let mut c = Step { before, after, at: 0.1 };
     let s = simulate(&scenario, &Hover(x), &mut c).unwrap();
@@ -161,7 +163,7 @@ fn fk_estimation_error_under_encoder_quantisation_stays_within_its_bound() {
     let mut cfg = PlantConfig::new(model(), home).noise_free();
     cfg.encoder = EncoderConfig { counts_per_revolution: cpr, velocity_resolution: 0.0 };
     let mut c = ConstantTensions::new(hold_tensions(&home), 0.01);
-    let mut scenario = Scenario::new(cfg, 0.5);
+    let mut scenario = Simulation::new(cfg, 0.5);
     scenario.timing = Timing::Deterministic;
     let s = simulate(&scenario, &Hover(home), &mut c).unwrap();
     let bound = quantisation_bound(&home, dl);
@@ -179,15 +181,15 @@ fn fk_estimation_error_under_encoder_quantisation_stays_within_its_bound() {
     }
 }
 
-fn fault_scenario(seed: u64, log: Option<std::path::PathBuf>) -> Scenario<6, 8> {
+fn fault_scenario(seed: u64, log: Option<std::path::PathBuf>) -> Simulation<6, 8> {
     let mut cfg = PlantConfig::new(model(), start());
     cfg.seed = seed;
-    cfg.events.push(cdpr_hw::PlantEvent::ExternalWrench {
+    cfg.events.push(cdpr_sim::PlantEvent::ExternalWrench {
         start: 0.1,
         end: 0.2,
         wrench: X::new(0.0, 20.0, -30.0, 0.0, 0.0, 2.0),
     });
-    let mut s = Scenario::new(cfg, 0.3);
+    let mut s = Simulation::new(cfg, 0.3);
     s.timing = Timing::Deterministic;
     s.log_path = log;
     s
@@ -332,7 +334,7 @@ fn pick_path() -> Path<6> {
 fn mpc_in_the_loop_tracks_a_move_within_the_papers_bound() {
     let path = pick_path();
     let mut mpc = Mpc::hrpcable().unwrap();
-    let mut scenario = Scenario::new(PlantConfig::new(model(), start()), path.duration());
+    let mut scenario = Simulation::new(PlantConfig::new(model(), start()), path.duration());
     scenario.timing = Timing::Deterministic;
     let s = simulate(&scenario, &path, &mut mpc).unwrap();
     assert!(s.trip.is_none(), "{:?}", s.trip);

@@ -4,10 +4,12 @@
 mod common;
 
 use cdpr_hw::{
-    ConstantTensions, Fault, ManualClock, PlantConfig, PlantEvent, ReplayBackend, RunSummary,
-    Runner, RunnerConfig, Scenario, Signal, SimPlant, Timing, TripReason, simulate,
+    ConstantTensions, ManualClock, RunSummary, Runner, RunnerConfig, Signal, TripReason,
 };
 use cdpr_mpc::Controller;
+use cdpr_sim::{
+    Fault, PlantConfig, PlantEvent, ReplayBackend, SimPlant, Simulation, Timing, simulate,
+};
 use common::*;
 
 fn run<C: Controller<6, 8>>(
@@ -19,7 +21,7 @@ fn run<C: Controller<6, 8>>(
     let mut cfg = PlantConfig::new(model(), start());
     cfg.faults = faults;
     cfg.events = events;
-    let mut scenario = Scenario::new(cfg, 0.4);
+    let mut scenario = Simulation::new(cfg, 0.4);
     scenario.timing = Timing::Deterministic;
     scenario.runner = runner;
     simulate(&scenario, &Hover(start()), controller).unwrap()
@@ -117,7 +119,7 @@ fn an_overloaded_load_pin_trips_on_the_measured_tension_range() {
     // A pin reading 250 N high (a mis-calibrated or overloaded pin): above tau_max + margin.
     let mut cfg = PlantConfig::new(model(), start());
     cfg.load_pins.bias[3] = 250.0;
-    let mut scenario = Scenario::new(cfg, 0.1);
+    let mut scenario = Simulation::new(cfg, 0.1);
     scenario.timing = Timing::Deterministic;
     let s = simulate(&scenario, &Hover(start()), &mut constant()).unwrap();
     let trip = s.trip.expect("an overload must trip");
@@ -133,7 +135,7 @@ fn an_overloaded_load_pin_trips_on_the_measured_tension_range() {
     // 60 N is out of range too (below tau_min - margin), while 20 N would be slack.
     let mut cfg = PlantConfig::new(model(), start());
     cfg.load_pins.bias[3] = -(hold_tensions(&start())[3] - 50.0);
-    let mut scenario = Scenario::new(cfg, 0.05);
+    let mut scenario = Simulation::new(cfg, 0.05);
     scenario.timing = Timing::Deterministic;
     let s = simulate(&scenario, &Hover(start()), &mut constant()).unwrap();
     assert!(
@@ -233,7 +235,7 @@ fn nothing_goes_out_until_an_explicit_reset() {
     cfg.faults.push(Fault::ControllerStall { time: 0.05, duration: 0.05 });
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
     let mut runner = Runner::new(robot(), RunnerConfig::default(), 0.01, 1, 0.5).unwrap();
-    runner.inject_controller_stalls(&cfg.faults);
+    runner.inject_controller_stalls(&cdpr_sim::simulate::controller_stalls(&cfg.faults));
     let mut clock = ManualClock::new();
     let mut c = constant();
     runner.start(&mut plant, &mut clock, &start()).unwrap();

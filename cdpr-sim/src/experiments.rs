@@ -1,0 +1,310 @@
+//! The experiments engine: a [`Scenario`] (a path, tension limits, payloads, faults) run
+//! with one controller ([`ControllerKind`]) on the simulated plant, giving a [`RunReport`]
+//! whose fields are those of `summary.json`. The engine behind
+//! `examples/hrpcable_pick_place`, `cdpr simulate` and the Python package.
+
+use cdpr_kinematics::trajectory::Path;
+use cdpr_model::{MotionPattern, Robot, RobotModel};
+use cdpr_mpc::{ComputedTorque, ComputedTorqueSettings, Mpc, MpcSettings};
+use nalgebra::{Matrix3, SVector, Vector3};
+use serde::Serialize;
+use std::path::PathBuf;
+
+use cdpr_hw::RunSummary;
+
+use crate::plant::{Fault, Payload, PlantConfig, PlantEvent};
+use crate::scenario::Scenario;
+use crate::simulate::{Simulation, simulate};
+
+/// Which controller closes the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// The paper's MPC.
+    Mpc,
+    /// Computed-torque PID followed by a tension distribution and clamping.
+    Baseline,
+}
+
+impl ControllerKind {
+    /// `mpc` or `baseline`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Mpc => "mpc",
+            ControllerKind::Baseline => "baseline",
+        }
+    }
+}
+
+/// Options shared by every run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// MPC prediction horizon (the paper's 6 when `None`).
+    pub hp: Option<usize>,
+    /// MPC control horizon (the paper's 3 when `None`).
+    pub hc: Option<usize>,
+    /// Controller sampling time (s), 10 ms when `None`.
+    pub dt: Option<f64>,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+    /// Shorter runs (the scenario's `quick_end`).
+    pub quick: bool,
+    /// Where the CSV logs and figures go; nothing is written when `None`.
+    pub out_dir: Option<PathBuf>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions { hp: None, hc: None, dt: None, seed: 1, quick: false, out_dir: None }
+    }
+}
+
+/// One run's numbers: exactly the fields of `summary.json`, plus the errors of the
+/// estimated pose (what the paper, without external measurement, reported).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// `mpc` or `baseline`.
+    pub controller: String,
+    /// Lowest minimum tension over the cables (N).
+    pub tension_min_limit: f64,
+    /// Highest maximum tension over the cables (N).
+    pub tension_max_limit: f64,
+    /// Max translation error, true plant pose against desired (mm).
+    pub max_translation_error_mm: f64,
+    /// RMS translation error, true against desired (mm).
+    pub rms_translation_error_mm: f64,
+    /// Max orientation error, true against desired (deg).
+    pub max_orientation_error_deg: f64,
+    /// Lowest commanded tension (N).
+    pub commanded_tension_min: f64,
+    /// Highest commanded tension (N).
+    pub commanded_tension_max: f64,
+    /// Lowest measured tension (N).
+    pub measured_tension_min: f64,
+    /// Highest measured tension (N).
+    pub measured_tension_max: f64,
+    /// Controller steps with a commanded tension outside the limits.
+    pub limit_violations: u64,
+    /// Median controller compute time per step (us).
+    pub controller_time_median_us: f64,
+    /// 99th percentile of the controller compute time (us).
+    pub controller_time_p99_us: f64,
+    /// Simulated time (s).
+    pub simulated_s: f64,
+    /// Wall time of the run (s).
+    pub wall_s: f64,
+    /// Max translation error, estimated pose against desired (mm).
+    pub estimated_max_translation_error_mm: f64,
+    /// RMS translation error, estimated against desired (mm).
+    pub estimated_rms_translation_error_mm: f64,
+    /// Max orientation error, estimated against desired (deg).
+    pub estimated_max_orientation_error_deg: f64,
+    /// Largest `|W tau - w_d|` of a wrench-requesting controller (the baseline): the
+    /// wrench it asked for and did not get (N, N m); 0 for the MPC.
+    pub max_wrench_error: f64,
+    /// Whether the safety supervisor tripped, and why.
+    pub supervisor_trip: Option<String>,
+    /// Payload runs: max translation error after the payload is added (mm).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_translation_error_after_payload_mm: Option<f64>,
+    /// Payload runs: max orientation error after the payload is added (deg).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_orientation_error_after_payload_deg: Option<f64>,
+    /// Payload runs: the same for the estimated pose (mm).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimated_max_translation_error_after_payload_mm: Option<f64>,
+    /// Payload runs: the same for the estimated pose (deg).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimated_max_orientation_error_after_payload_deg: Option<f64>,
+}
+
+/// The pose vector of `values`, checked against the robot's dof.
+fn pose_vector<const N: usize>(values: &[f64], field: &str) -> Result<SVector<f64, N>, String> {
+    if values.len() != N {
+        return Err(format!(
+            "{field} has {} values, the robot has {N} degrees of freedom",
+            values.len()
+        ));
+    }
+    Ok(SVector::from_column_slice(values))
+}
+
+/// The scenario's path as a reference trajectory.
+pub fn build_path<const N: usize>(
+    pattern: MotionPattern,
+    scenario: &Scenario,
+) -> Result<Path<N>, String> {
+    let mut builder = Path::builder(pattern, pose_vector::<N>(&scenario.start, "start")?)
+        .dwell(scenario.initial_dwell);
+    for (k, s) in scenario.segments.iter().enumerate() {
+        builder = builder
+            .segment(pose_vector::<N>(&s.to, &format!("segments[{k}].to"))?, s.duration)
+            .dwell(s.dwell);
+    }
+    builder.build().map_err(|e| e.to_string())
+}
+
+fn faults_of(scenario: &Scenario, m: usize) -> Result<Vec<Fault>, String> {
+    let mut out = Vec::new();
+    for (k, f) in scenario.faults.iter().enumerate() {
+        let index = || -> Result<usize, String> {
+            match f.cable {
+                Some(c) if (1..=m).contains(&c) => Ok(c - 1),
+                Some(c) => Err(format!("faults[{k}].cable = {c} is not in 1..={m}")),
+                None => Err(format!("faults[{k}] ({}) needs `cable`", f.kind)),
+            }
+        };
+        let duration = f.duration.unwrap_or(0.1);
+        out.push(match f.kind.as_str() {
+            "load_pin_lost" => Fault::LoadPinLost { cable: index()?, time: f.time },
+            "load_pin_stuck" => Fault::LoadPinStuck { cable: index()?, time: f.time },
+            "encoder_glitch" => Fault::EncoderGlitch {
+                axis: index()?,
+                time: f.time,
+                duration,
+                counts: f.amount.unwrap_or(1000.0) as i64,
+            },
+            "cable_slack" => Fault::CableSlack {
+                cable: index()?,
+                time: f.time,
+                payout: f.amount.unwrap_or(0.05),
+            },
+            "drive_fault" => Fault::DriveFault {
+                axis: index()?,
+                time: f.time,
+                code: f.amount.unwrap_or(0x7500 as f64) as u16,
+            },
+            "controller_stall" => Fault::ControllerStall { time: f.time, duration },
+            other => return Err(format!("faults[{k}].kind = `{other}` is not a known fault")),
+        });
+    }
+    Ok(out)
+}
+
+/// MPC settings for any robot: the paper's weights, projected on the pattern's rows.
+fn mpc_settings<const N: usize, const M: usize>(
+    pattern: MotionPattern,
+    options: &RunOptions,
+    scenario: &Scenario,
+) -> MpcSettings<N, M> {
+    let paper = MpcSettings::<6, M>::paper();
+    let (pose6, twist6) = paper.state_weights.step(0).expect("the paper's weights are repeated");
+    let rows = pattern.spatial_indices();
+    let pose = SVector::<f64, N>::from_fn(|r, _| pose6[rows[r]]);
+    let twist = SVector::<f64, N>::from_fn(|r, _| twist6[rows[r]]);
+    let mut s = MpcSettings::<N, M>::new(pose, twist)
+        .uniform_tension_limits(scenario.tension_min, scenario.tension_max);
+    if let Some(dt) = options.dt {
+        s = s.sampling_time(dt);
+    }
+    if options.hp.is_some() || options.hc.is_some() {
+        let (hp, hc) = (s.prediction_horizon, s.control_horizon);
+        s = s.horizons(options.hp.unwrap_or(hp), options.hc.unwrap_or(hc));
+    }
+    s
+}
+
+/// Runs one scenario with one controller on a robot with fixed sizes.
+pub fn run_fixed<const N: usize, const M: usize>(
+    model: &RobotModel,
+    scenario: &Scenario,
+    controller: ControllerKind,
+    options: &RunOptions,
+) -> Result<(RunReport, RunSummary<N, M>), String> {
+    scenario.check()?;
+    let mut model = model.clone();
+    model.set_tension_limits(scenario.tension_min, scenario.tension_max);
+    let robot = Robot::<N, M>::new(model.clone()).map_err(|e| e.to_string())?;
+    let pattern = model.motion_pattern;
+    let path = build_path::<N>(pattern, scenario)?;
+    let start = pose_vector::<N>(&scenario.start, "start")?;
+
+    let mut plant = PlantConfig::<N, M>::new(model.clone(), start);
+    plant.seed = options.seed;
+    for p in &scenario.payloads {
+        plant.events.push(PlantEvent::Payload(Payload {
+            time: p.time,
+            mass: p.mass,
+            com: p.com.map_or_else(Vector3::zeros, Vector3::from),
+            inertia: p.inertia.map_or_else(Matrix3::zeros, |r| Matrix3::from_fn(|i, j| r[i][j])),
+        }));
+    }
+    plant.faults = faults_of(scenario, M)?;
+    let mut sim = Simulation::new(plant, scenario.run_duration(options.quick));
+    sim.nominal_model = Some(model.clone());
+    if let Some(dir) = &options.out_dir {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        sim.log_path = Some(dir.join(format!("{}_{}.csv", scenario.name, controller.name())));
+    }
+
+    let summary = match controller {
+        ControllerKind::Mpc => {
+            let mut mpc = Mpc::new(robot, mpc_settings::<N, M>(pattern, options, scenario))
+                .map_err(|e| e.to_string())?;
+            simulate(&sim, &path, &mut mpc).map_err(|e| e.to_string())?
+        }
+        ControllerKind::Baseline => {
+            let mut baseline = baseline_controller::<N, M>(robot, options)?;
+            simulate(&sim, &path, &mut baseline).map_err(|e| e.to_string())?
+        }
+    };
+    let report = report_of(scenario, controller, &summary);
+    Ok((report, summary))
+}
+
+/// The report of a run: the summary's figures in the units of `summary.json`.
+pub fn report_of<const N: usize, const M: usize>(
+    scenario: &Scenario,
+    controller: ControllerKind,
+    s: &RunSummary<N, M>,
+) -> RunReport {
+    let mm = 1e3;
+    let deg = 180.0 / std::f64::consts::PI;
+    let truth = s.tracking.unwrap_or_default();
+    let est = s.estimated_tracking;
+    let payload_time = scenario.payloads.iter().map(|p| p.time).fold(f64::INFINITY, f64::min);
+    let after = payload_time.is_finite().then(|| s.tracking_between(payload_time, f64::INFINITY));
+    RunReport {
+        scenario: scenario.name.clone(),
+        controller: controller.name().into(),
+        tension_min_limit: s.tension_limits.0.min(),
+        tension_max_limit: s.tension_limits.1.max(),
+        max_translation_error_mm: truth.max_translation * mm,
+        rms_translation_error_mm: truth.rms_translation * mm,
+        max_orientation_error_deg: truth.max_orientation * deg,
+        commanded_tension_min: s.commanded_tension.min,
+        commanded_tension_max: s.commanded_tension.max,
+        measured_tension_min: s.measured_tension.min,
+        measured_tension_max: s.measured_tension.max,
+        limit_violations: s.limit_violations,
+        controller_time_median_us: s.controller_time.median * 1e6,
+        controller_time_p99_us: s.controller_time.p99 * 1e6,
+        simulated_s: s.simulated_time,
+        wall_s: s.wall_time,
+        estimated_max_translation_error_mm: est.max_translation * mm,
+        estimated_rms_translation_error_mm: est.rms_translation * mm,
+        estimated_max_orientation_error_deg: est.max_orientation * deg,
+        max_wrench_error: s.max_wrench_error,
+        supervisor_trip: s.trip.as_ref().map(|t| format!("{t:?}")),
+        max_translation_error_after_payload_mm: after.map(|(t, _)| t.max_translation * mm),
+        max_orientation_error_after_payload_deg: after.map(|(t, _)| t.max_orientation * deg),
+        estimated_max_translation_error_after_payload_mm: after
+            .map(|(_, e)| e.max_translation * mm),
+        estimated_max_orientation_error_after_payload_deg: after
+            .map(|(_, e)| e.max_orientation * deg),
+    }
+}
+
+/// The computed-torque baseline with the improved closed-form tension distribution and
+/// clamping, at the MPC's sampling time.
+pub fn baseline_controller<const N: usize, const M: usize>(
+    robot: Robot<N, M>,
+    options: &RunOptions,
+) -> Result<ComputedTorque<N, M>, String> {
+    let mut settings = ComputedTorqueSettings::<N, M>::default();
+    if let Some(dt) = options.dt {
+        settings = settings.sampling_time(dt);
+    }
+    ComputedTorque::new(robot, settings).map_err(|e| e.to_string())
+}

@@ -1,0 +1,63 @@
+//! The simulator of cable-driven parallel robots: a plant behind the hardware traits of
+//! `cdpr-hw` (rigid platform, elastic unilateral cables, velocity-controlled winches,
+//! noisy load pins, quantised encoders), events and fault injection, a replay backend for
+//! recorded logs, scenario files, and the experiments of Santos, Chemori and Gouttefarde
+//! (ICRA 2020) run with any controller of `cdpr-mpc`.
+//!
+//! The real-time runner of `cdpr-hw` drives the simulated plant exactly as it drives real
+//! drives; [`simulate()`] runs a whole [`Simulation`] in one call:
+//!
+//! ```
+//! use cdpr_hw::ConstantTensions;
+//! use cdpr_kinematics::trajectory::{Reference, TrajectorySample};
+//! use cdpr_model::{presets, Robot};
+//! use cdpr_sim::{PlantConfig, Simulation, equilibrium_tensions, simulate};
+//! use nalgebra::SVector;
+//!
+//! /// Hold one pose.
+//! struct Hover(SVector<f64, 6>);
+//! impl Reference<6> for Hover {
+//!     fn sample(&self, time: f64) -> TrajectorySample<6> {
+//!         TrajectorySample { time, pose: self.0, twist: SVector::zeros(), twist_rate: SVector::zeros() }
+//!     }
+//!     fn duration(&self) -> f64 { 0.0 }
+//! }
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let model = presets::hrpcable();
+//! let start = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+//! let robot = Robot::<6, 8>::new(model.clone())?;
+//! let hold = equilibrium_tensions(&robot, &start, &SVector::zeros())?;
+//! let mut controller = ConstantTensions::new(hold, 0.01);
+//! let simulation = Simulation::new(PlantConfig::new(model, start), 0.2);
+//! let summary = simulate(&simulation, &Hover(start), &mut controller)?;
+//! assert!(summary.trip.is_none());
+//! assert!(summary.tracking.unwrap().max_translation < 1e-3); // holds within 1 mm
+//! assert_eq!(summary.records.len(), 201); // one record per 1 kHz tick
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! Modules: [`plant`] (the simulator, events, faults, integrator), [`replay`] (a recorded
+//! log as a backend), [`simulate`](mod@simulate) (a run in one call), [`scenario`] (the
+//! scenario files and the paper's experiments), [`experiments`] (a scenario run with a
+//! controller, and its report).
+#![forbid(unsafe_code)]
+
+pub mod error;
+pub mod experiments;
+pub mod plant;
+pub mod replay;
+pub mod rng;
+pub mod scenario;
+pub mod simulate;
+
+pub use error::{HwError, Result};
+pub use plant::{
+    EncoderConfig, Fault, LoadPinConfig, MotorConfig, Payload, PlantConfig, PlantEvent, SimPlant,
+    equilibrium_tensions,
+};
+pub use replay::{ReplayBackend, ReplayFrame};
+pub use rng::Rng;
+pub use scenario::Scenario;
+pub use simulate::{SimBackend, Simulation, Timing, sim_backend, simulate};
