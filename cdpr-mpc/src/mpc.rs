@@ -80,8 +80,10 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
         let nu = hc * M;
         let lo: Vec<f64> = (0..nu).map(|i| tension_min[i % M]).collect();
         let hi: Vec<f64> = (0..nu).map(|i| tension_max[i % M]).collect();
-        let qp_settings =
-            QpSettings::default().method(settings.qp_method).max_iter(settings.qp_max_iterations);
+        let mut qp_settings = QpSettings::default().method(settings.qp_method);
+        if let Some(iterations) = settings.qp_max_iterations {
+            qp_settings = qp_settings.max_iter(iterations);
+        }
         let qp = BoxQp::with_settings(nu, qp_settings);
         Ok(Mpc {
             robot,

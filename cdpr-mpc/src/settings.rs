@@ -100,8 +100,8 @@ pub struct MpcSettings<const N: usize, const M: usize> {
     pub previous_tensions: PreviousTensions,
     /// The box-QP algorithm.
     pub qp_method: Method,
-    /// QP iteration limit; `0` takes `cdpr-qp`'s default (`10 hc m + 100`).
-    pub qp_max_iterations: usize,
+    /// QP iteration limit; `None` takes `cdpr-qp`'s default (`10 hc m + 100`).
+    pub qp_max_iterations: Option<usize>,
 }
 
 impl<const M: usize> MpcSettings<6, M> {
@@ -135,7 +135,7 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
             tension_limits: None,
             previous_tensions: PreviousTensions::Measured,
             qp_method: Method::ActiveSet,
-            qp_max_iterations: 0,
+            qp_max_iterations: None,
         }
     }
 
@@ -209,9 +209,9 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
         self
     }
 
-    /// Sets the QP iteration limit (`0`: the solver's default).
+    /// Sets the QP iteration limit (by default, the solver's own).
     pub fn qp_max_iterations(mut self, iterations: usize) -> Self {
-        self.qp_max_iterations = iterations;
+        self.qp_max_iterations = Some(iterations);
         self
     }
 
@@ -380,15 +380,9 @@ pub enum SettingsError {
         reason: LimitProblem,
     },
     /// The robot model is invalid.
-    #[error("robot model: {0}")]
-    Model(ModelError),
+    #[error("the robot model is invalid")]
+    Model(#[from] ModelError),
     /// The tension distribution method cannot be built (e.g. it does not support `(n, m)`).
-    #[error("tension distribution: {0}")]
-    TensionDistribution(cdpr_kinematics::KinematicsError),
-}
-
-impl From<ModelError> for SettingsError {
-    fn from(e: ModelError) -> Self {
-        SettingsError::Model(e)
-    }
+    #[error("the tension distribution cannot be built")]
+    TensionDistribution(#[source] cdpr_kinematics::KinematicsError),
 }

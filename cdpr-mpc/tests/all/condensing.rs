@@ -1,10 +1,9 @@
 //! The condensed prediction and the QP data against independent dense constructions.
 
-mod common;
 
 use cdpr_mpc::prediction::{HorizonCoefficients, Linearisation};
 use cdpr_mpc::{Controller, Mpc, MpcSettings};
-use common::*;
+use crate::common::*;
 use nalgebra::{DMatrix, DVector};
 
 fn random_state(rng: &mut Rng) -> (V6, V6) {

@@ -1,7 +1,6 @@
 //! The computed-torque baseline: sign conventions, orientation error, closed-loop tracking
 //! and the paper's failure mode.
 
-mod common;
 
 use cdpr_kinematics::TdMethod;
 use cdpr_model::pose::{euler_xyz_from_rotation, rotation_from_euler_xyz};
@@ -10,7 +9,7 @@ use cdpr_mpc::{
     SettingsError, SolveStatus,
 };
 use cdpr_qp::{Feasibility, FeasibilityResult};
-use common::*;
+use crate::common::*;
 use nalgebra::{Rotation3, Vector3};
 
 fn input<'a>(

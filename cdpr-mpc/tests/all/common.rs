@@ -1,6 +1,5 @@
 //! Shared test helpers: the robot, an independent dense construction of the paper's QP
 //! from its formulas, and a model-based closed loop.
-#![allow(dead_code)]
 
 use cdpr_kinematics::trajectory::TrajectorySample;
 use cdpr_model::{Robot, presets};
