@@ -54,7 +54,6 @@ pub use model::{
     Cable, CableProperties, Platform, PlatformShape, Pulley, RobotModel, STANDARD_GRAVITY, Winch,
 };
 pub use pattern::MotionPattern;
-pub use pose::{PlanarPose, PlanarTwist, SpatialPose, SpatialTwist};
 pub use robot::{DynamicsTerms, PlatformFrame, Robot, Robot3, SpatialRobot, solve_spd};
 
 /// The README's examples, compiled and run as doctests.

@@ -6,7 +6,7 @@
 //! `t = [pdot; omega]` with `omega` the angular velocity in the base frame, and
 //! `omega = S(psi) psidot`.
 
-use nalgebra::{ComplexField, Matrix3, RealField, Rotation3, SVector, Vector3};
+use nalgebra::{ComplexField, Matrix3, RealField, Rotation3, Vector3};
 
 use crate::error::{ErrorKind, ModelError, Result};
 
@@ -116,139 +116,6 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 /// Uses nalgebra's robust logarithm, valid over the whole rotation group.
 pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     Rotation3::from_matrix_unchecked(*r).scaled_axis()
-}
-
-/// A spatial pose: position of the platform reference point and its rotation.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SpatialPose {
-    /// Position `p` in the base frame (m).
-    pub position: Vector3<f64>,
-    /// Rotation `R` from the platform frame to the base frame.
-    pub rotation: Matrix3<f64>,
-}
-
-impl SpatialPose {
-    /// The identity orientation at `position`.
-    pub fn from_position(position: Vector3<f64>) -> Self {
-        SpatialPose { position, rotation: Matrix3::identity() }
-    }
-
-    /// From position and Euler XYZ angles (rad).
-    pub fn from_euler_xyz(position: Vector3<f64>, alpha: f64, beta: f64, gamma: f64) -> Self {
-        let rotation = rotation_from_euler_xyz(&Vector3::new(alpha, beta, gamma));
-        SpatialPose { position, rotation }
-    }
-
-    /// From position and a rotation matrix, which must be orthonormal with determinant 1
-    /// to 1e-9.
-    pub fn from_rotation_matrix(position: Vector3<f64>, rotation: Matrix3<f64>) -> Result<Self> {
-        check_rotation(&rotation, "rotation")?;
-        Ok(SpatialPose { position, rotation })
-    }
-
-    /// The Euler XYZ angles `(alpha, beta, gamma)` of the rotation.
-    pub fn euler_xyz(&self) -> Vector3<f64> {
-        euler_xyz_from_rotation(&self.rotation)
-    }
-
-    /// The pose vector `[p; psi]`.
-    pub fn to_vector(&self) -> SVector<f64, 6> {
-        let psi = self.euler_xyz();
-        SVector::<f64, 6>::new(
-            self.position.x,
-            self.position.y,
-            self.position.z,
-            psi.x,
-            psi.y,
-            psi.z,
-        )
-    }
-
-    /// From the pose vector `[p; psi]`.
-    pub fn from_vector(x: &SVector<f64, 6>) -> Self {
-        SpatialPose {
-            position: x.fixed_rows::<3>(0).into_owned(),
-            rotation: rotation_from_euler_xyz(&x.fixed_rows::<3>(3).into_owned()),
-        }
-    }
-}
-
-/// A planar pose in the xy plane.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlanarPose {
-    /// x position (m).
-    pub x: f64,
-    /// y position (m).
-    pub y: f64,
-    /// Rotation about z (rad).
-    pub theta: f64,
-}
-
-impl PlanarPose {
-    /// A new planar pose.
-    pub fn new(x: f64, y: f64, theta: f64) -> Self {
-        PlanarPose { x, y, theta }
-    }
-    /// The pose vector `[x, y, theta]`.
-    pub fn to_vector(&self) -> SVector<f64, 3> {
-        SVector::<f64, 3>::new(self.x, self.y, self.theta)
-    }
-    /// From the pose vector `[x, y, theta]`.
-    pub fn from_vector(v: &SVector<f64, 3>) -> Self {
-        PlanarPose { x: v.x, y: v.y, theta: v.z }
-    }
-    /// The equivalent spatial pose (z = 0, `R = Rz(theta)`).
-    pub fn to_spatial(&self) -> SpatialPose {
-        SpatialPose { position: Vector3::new(self.x, self.y, 0.0), rotation: rot_z(self.theta) }
-    }
-}
-
-/// A spatial twist `[v; omega]`, `omega` in the base frame.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SpatialTwist {
-    /// Linear velocity of the reference point (m/s).
-    pub linear: Vector3<f64>,
-    /// Angular velocity in the base frame (rad/s).
-    pub angular: Vector3<f64>,
-}
-
-impl SpatialTwist {
-    /// The twist vector `[v; omega]`.
-    pub fn to_vector(&self) -> SVector<f64, 6> {
-        SVector::<f64, 6>::new(
-            self.linear.x,
-            self.linear.y,
-            self.linear.z,
-            self.angular.x,
-            self.angular.y,
-            self.angular.z,
-        )
-    }
-    /// From the twist vector `[v; omega]`.
-    pub fn from_vector(t: &SVector<f64, 6>) -> Self {
-        SpatialTwist {
-            linear: t.fixed_rows::<3>(0).into_owned(),
-            angular: t.fixed_rows::<3>(3).into_owned(),
-        }
-    }
-}
-
-/// A planar twist `[vx, vy, omega_z]`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PlanarTwist {
-    /// x velocity (m/s).
-    pub vx: f64,
-    /// y velocity (m/s).
-    pub vy: f64,
-    /// Angular velocity about z (rad/s).
-    pub omega: f64,
-}
-
-impl PlanarTwist {
-    /// The twist vector `[vx, vy, omega]`.
-    pub fn to_vector(&self) -> SVector<f64, 3> {
-        SVector::<f64, 3>::new(self.vx, self.vy, self.omega)
-    }
 }
 
 /// Checks that `r` is a rotation matrix to 1e-9; `field` names it in the error.
