@@ -60,7 +60,12 @@ pub struct ControllerOutput<const N: usize, const M: usize> {
     pub wrench_error: f64,
 }
 
-/// Why a controller step failed. The caller then uses [`Controller::safe_hold`].
+/// Why a controller step gave no command.
+///
+/// Every variant but [`ControlError::DeadlineMissed`] is a failure: the caller then uses
+/// [`Controller::safe_hold`] (and a supervisor counts it towards its limit of consecutive
+/// failures). [`ControlError::DeadlineMissed`] is not a failure but the absence of a
+/// result in this sampling period.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ControlError {
@@ -91,10 +96,22 @@ pub enum ControlError {
         /// What was not finite (for example `QP solution`).
         what: &'static str,
     },
+    /// No result in this sampling period (the computation overran it, or was never
+    /// scheduled): not a failure of the controller.
+    ///
+    /// A runner treats it as a missed deadline: it holds the last command, and counts and
+    /// times no controller step. A decorator uses it to stall the controller it wraps
+    /// (the simulator's injected controller stalls).
+    #[error("no result in this sampling period (missed deadline)")]
+    DeadlineMissed,
 }
 
 /// An outer-loop controller: from the estimated state and the reference to desired
 /// cable tensions. `step` must not allocate.
+///
+/// `step` returns [`ControlError::DeadlineMissed`] when it has no result for this
+/// sampling instant; the caller then keeps applying the previous command. Any other error
+/// is a failure, answered by [`Controller::safe_hold`].
 pub trait Controller<const N: usize, const M: usize> {
     /// The sampling period (s).
     fn period(&self) -> f64;
@@ -111,4 +128,29 @@ pub trait Controller<const N: usize, const M: usize> {
     fn reset(&mut self);
     /// A short name for logs and tables (`mpc`, `baseline`).
     fn name(&self) -> &'static str;
+}
+
+/// A borrowed controller is a controller, so that a decorator can wrap one it does not own.
+impl<C: Controller<N, M> + ?Sized, const N: usize, const M: usize> Controller<N, M> for &mut C {
+    fn period(&self) -> f64 {
+        (**self).period()
+    }
+    fn reference_len(&self) -> usize {
+        (**self).reference_len()
+    }
+    fn step(
+        &mut self,
+        input: &ControllerInput<'_, N, M>,
+    ) -> Result<ControllerOutput<N, M>, ControlError> {
+        (**self).step(input)
+    }
+    fn safe_hold(&self) -> SVector<f64, M> {
+        (**self).safe_hold()
+    }
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
 }

@@ -16,6 +16,8 @@
 //!   and that the runner and the simulator drive;
 //! * [`tension`]: tension distribution (closed form, improved closed form, QP, puncture,
 //!   barycentric) through a reusable [`TensionDistribution`];
+//! * [`equilibrium`]: the tensions that hold a pose ([`equilibrium_tensions`]) and steps
+//!   of the internal force along the null space of W ([`null_space_step`]);
 //! * `workspace` (feature `std`): workspace analysis.
 //!
 //! Conventions are those of DESIGN section 2: SI units, `R = Rx Ry Rz`, `u_i` from the
@@ -60,6 +62,7 @@ extern crate std;
 
 pub mod control;
 pub mod diff;
+pub mod equilibrium;
 pub mod error;
 pub mod fk;
 pub mod ik;
@@ -79,6 +82,7 @@ pub use diff::{
     CableKinematics, cable_accelerations, cable_kinematics, cable_velocities, length_jacobian,
     wrench_matrix_rate,
 };
+pub use equilibrium::{equilibrium_tensions, null_space_step};
 pub use error::{KinematicsError, Result};
 pub use fk::{
     FkSettings, FkSolution, FkStatus, ForwardKinematics, WinchCalibration, estimate_twist,
