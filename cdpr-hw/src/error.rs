@@ -1,18 +1,20 @@
 //! The crate's error type.
 
+use cdpr_kinematics::KinematicsError;
 use cdpr_model::ModelError;
 
-/// Why a configuration, a file or a run failed.
+/// Why a setting, the start of a run or its log failed.
 ///
-/// Configuration errors name the field and the value at fault. Nothing on the per-tick
-/// path returns an error: faults there go to the [`Supervisor`](crate::Supervisor).
+/// Setting errors name the field and the value at fault. Nothing on the per-tick path
+/// returns an error: faults there go to the [`Supervisor`](crate::Supervisor), and a log
+/// that cannot be written reports at [`CsvObserver::finish`](crate::CsvObserver::finish).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum HwError {
-    /// A configuration value is out of its domain.
-    #[error("invalid configuration: `{field}` = {value}: {reason}")]
-    InvalidConfig {
-        /// The field at fault (for example `rates.tension_hz`).
+    /// A setting is out of its domain.
+    #[error("invalid setting: `{field}` = {value}: {reason}")]
+    InvalidSetting {
+        /// The field at fault (for example `tension_loop.rate`).
         field: &'static str,
         /// Its value.
         value: f64,
@@ -20,41 +22,33 @@ pub enum HwError {
         reason: &'static str,
     },
     /// The robot model is invalid or does not fit the fixed sizes.
-    #[error("model: {0}")]
+    #[error(transparent)]
     Model(#[from] ModelError),
-    /// No tension distribution holds the start pose within the limits.
-    #[error("start pose is not statically feasible: {reason}")]
-    InfeasibleStart {
-        /// Why.
-        reason: String,
+    /// Homing could not use the readings at the home pose.
+    #[error("homing: cable {}: {reason}", .cable + 1)]
+    Homing {
+        /// 0-based cable index.
+        cable: usize,
+        /// What was wrong with its reading.
+        reason: &'static str,
     },
-    /// Forward kinematics failed where a result was required (calibration, start).
-    #[error("forward kinematics: {reason}")]
-    Kinematics {
-        /// Why.
-        reason: String,
-    },
+    /// The winch calibration of the estimator failed at homing.
+    #[error("homing: the winch calibration failed")]
+    Calibration(#[source] KinematicsError),
     /// A drive could not be enabled.
-    #[error("drive {axis} could not be enabled: {reason}")]
+    #[error("drive {} could not be enabled: {reason}", .axis + 1)]
     Drive {
         /// 0-based axis index.
         axis: usize,
         /// Why.
         reason: &'static str,
     },
-    /// Reading or writing a log failed.
-    #[error("i/o: {0}")]
-    Io(#[from] std::io::Error),
-    /// A recorded log could not be parsed.
-    #[error("log {path}:{line}: {reason}")]
-    Parse {
-        /// The file.
-        path: String,
-        /// 1-based line.
-        line: usize,
-        /// Why.
-        reason: String,
-    },
+    /// The CSV log could not be created or written.
+    #[error("the CSV log could not be written")]
+    Log(#[from] std::io::Error),
+    /// The thread writing the CSV log panicked: the log is incomplete.
+    #[error("the CSV log writer thread panicked")]
+    LogWriterPanicked,
 }
 
 /// Shorthand for results of this crate.
@@ -65,7 +59,7 @@ pub fn positive(field: &'static str, value: f64) -> Result<f64> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(HwError::InvalidConfig { field, value, reason: "must be finite and > 0" })
+        Err(HwError::InvalidSetting { field, value, reason: "must be finite and > 0" })
     }
 }
 
@@ -74,7 +68,15 @@ pub fn non_negative(field: &'static str, value: f64) -> Result<f64> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
-        Err(HwError::InvalidConfig { field, value, reason: "must be finite and >= 0" })
+        Err(HwError::InvalidSetting { field, value, reason: "must be finite and >= 0" })
+    }
+}
+
+/// Checks that every entry of `values` is finite; the error names `field` and the value.
+pub fn finite<'a>(field: &'static str, values: impl IntoIterator<Item = &'a f64>) -> Result<()> {
+    match values.into_iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(HwError::InvalidSetting { field, value, reason: "must be finite" }),
+        None => Ok(()),
     }
 }
 
@@ -83,7 +85,7 @@ pub(crate) fn rate_ratio(field: &'static str, fast: f64, slow: f64) -> Result<us
     let r = fast / slow;
     let n = r.round();
     if !(r.is_finite() && n >= 1.0 && (r - n).abs() <= 1e-9 * n) {
-        return Err(HwError::InvalidConfig {
+        return Err(HwError::InvalidSetting {
             field,
             value: r,
             reason: "the faster rate must be an integer multiple of the slower one",

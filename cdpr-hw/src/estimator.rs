@@ -8,7 +8,7 @@
 //! squares ([`estimate_twist`], `ldot = -W^T t`).
 //!
 //! The encoders measure how much cable left the drum, i.e. the *free* length. With
-//! [`EstimatorConfig::elastic_compensation`] (default) the measured tension adds the
+//! [`EstimatorSettings::elastic_compensation`] (default) the measured tension adds the
 //! elastic stretch, `l = l0 (1 + tau / EA)`, before the FK; at 200 N on 4 m of HRPCable's
 //! rope that is 0.26 mm. The calibration is a homing at a known pose
 //! ([`PoseEstimator::calibrate`]).
@@ -24,22 +24,36 @@ use crate::error::{HwError, Result};
 
 /// Settings of the estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EstimatorConfig {
+#[non_exhaustive]
+pub struct EstimatorSettings {
     /// Forward kinematics stopping rules.
     pub fk: FkSettings,
     /// Add the elastic stretch `l0 tau / EA` from the measured tensions.
     pub elastic_compensation: bool,
 }
 
-impl Default for EstimatorConfig {
+impl Default for EstimatorSettings {
     /// Point-anchor FK with at most 20 iterations per tick (warm started, it needs 2-3)
     /// and a 1e-9 step tolerance (the encoders resolve 72 nm of cable, so smaller steps
     /// only chase noise), elastic compensation on.
     fn default() -> Self {
-        EstimatorConfig {
+        EstimatorSettings {
             fk: FkSettings { max_iterations: 20, step_tolerance: 1e-9, ..FkSettings::default() },
             elastic_compensation: true,
         }
+    }
+}
+
+impl EstimatorSettings {
+    /// Sets the forward kinematics stopping rules.
+    pub fn fk(mut self, fk: FkSettings) -> Self {
+        self.fk = fk;
+        self
+    }
+    /// Switches the elastic compensation `l0 tau / EA` on or off.
+    pub fn elastic_compensation(mut self, on: bool) -> Self {
+        self.elastic_compensation = on;
+        self
     }
 }
 
@@ -86,11 +100,11 @@ pub struct PoseEstimator<const N: usize, const M: usize> {
 
 impl<const N: usize, const M: usize> PoseEstimator<N, M> {
     /// An uncalibrated estimator for `robot`.
-    pub fn new(robot: &Robot<N, M>, config: &EstimatorConfig) -> Self {
+    pub fn new(robot: &Robot<N, M>, settings: &EstimatorSettings) -> Self {
         PoseEstimator {
-            fk: ForwardKinematics::with_settings(KinematicModel::Point, config.fk),
+            fk: ForwardKinematics::with_settings(KinematicModel::Point, settings.fk),
             calibration: None,
-            elastic: config.elastic_compensation,
+            elastic: settings.elastic_compensation,
             axial_stiffness: robot.model().cable_properties.axial_stiffness,
             last_pose: SVector::zeros(),
             last_tensions: SVector::zeros(),
@@ -98,7 +112,8 @@ impl<const N: usize, const M: usize> PoseEstimator<N, M> {
     }
 
     /// Homing: the platform is at `pose` while the motors read `motor_angles` and the load
-    /// pins `tensions`.
+    /// pins `tensions`. Fails naming the first cable without a finite tension, or with the
+    /// calibration's own error.
     pub fn calibrate(
         &mut self,
         robot: &Robot<N, M>,
@@ -106,13 +121,13 @@ impl<const N: usize, const M: usize> PoseEstimator<N, M> {
         motor_angles: &SVector<f64, M>,
         tensions: &SVector<f64, M>,
     ) -> Result<()> {
-        if tensions.iter().any(|t| !t.is_finite()) {
-            return Err(HwError::Kinematics { reason: "calibration needs finite tensions".into() });
+        if let Some(cable) = tensions.iter().position(|t| !t.is_finite()) {
+            return Err(HwError::Homing { cable, reason: "non-finite tension" });
         }
         let lengths = robot.lengths(pose);
         let reference = SVector::from_fn(|i, _| lengths[i] / self.stretch_factor(tensions[i]));
-        let calibration = WinchCalibration::new(robot, reference, *motor_angles)
-            .map_err(|e| HwError::Kinematics { reason: e.to_string() })?;
+        let calibration =
+            WinchCalibration::new(robot, reference, *motor_angles).map_err(HwError::Calibration)?;
         self.calibration = Some(calibration);
         self.last_pose = *pose;
         self.last_tensions = *tensions;

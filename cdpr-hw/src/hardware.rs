@@ -231,27 +231,15 @@ pub trait Clock {
     fn wait_until(&mut self, time: f64);
 }
 
-/// What only a simulator knows: the true state, for logs and error statistics.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GroundTruth<const N: usize, const M: usize> {
-    /// The true pose vector.
-    pub pose: SVector<f64, N>,
-    /// The true twist.
-    pub twist: SVector<f64, N>,
-    /// The true cable tensions (N).
-    pub tensions: SVector<f64, M>,
-}
-
 /// Everything the runner needs from a robot: drives, tension sensors, and a way to bring
 /// the backend to the next cycle.
+///
+/// Only what a real machine has: a simulator's knowledge of the true state stays on the
+/// simulator's side (`cdpr_sim::TruthSource`).
 pub trait Backend<const N: usize, const M: usize>: WinchDrives<M> + TensionSensors<M> {
     /// Brings the backend to `time` (s from the start of the run): a simulator integrates up
     /// to it, a replay selects the record, hardware exchanges its process data.
     fn advance_to(&mut self, time: f64);
-    /// The true state, when the backend knows it (simulation, recorded logs).
-    fn ground_truth(&self) -> Option<GroundTruth<N, M>> {
-        None
-    }
 }
 
 /// A monotonic wall clock (`std::time::Instant`); `wait_until` sleeps, then spins the last

@@ -1,25 +1,25 @@
-//! The hardware layer of cable-driven parallel robots: what runs on the real machine.
-//! Drive, sensor and clock traits shaped after CiA-402 (cyclic synchronous velocity), the
-//! CiA-402 state machine, limit decorators, the inner tension loop of Santos, Chemori and
-//! Gouttefarde (ICRA 2020, section III-B), the pose estimator (forward kinematics from the
-//! encoders), the multi-rate real-time runner with its CSV log, and the safety
-//! supervisor.
+//! What runs on a real cable robot: drive, sensor and clock traits shaped after CiA-402
+//! (cyclic synchronous velocity) with its state machine, limit decorators, the inner
+//! tension loop of Santos, Chemori and Gouttefarde (ICRA 2020, section III-B), the pose
+//! estimator (forward kinematics from the encoders), the safety supervisor, and the
+//! multi-rate real-time runner whose ticks go to observers (statistics, records, a CSV
+//! log written on its own thread).
 //!
 //! The runner drives anything implementing [`Backend`] ([`WinchDrives`] +
 //! [`TensionSensors`]) with any outer controller implementing
 //! [`cdpr_kinematics::control::Controller`] (the MPC or the baselines of `cdpr-mpc`, or
-//! [`ConstantTensions`]). The simulated plant that implements the same traits lives in
-//! `cdpr-sim`.
+//! [`ConstantTensions`]). The simulated plant that implements the same traits, and the
+//! simulator's ground truth, live in `cdpr-sim`.
 //!
 //! ```
-//! use cdpr_hw::{TensionLoop, TensionLoopConfig};
+//! use cdpr_hw::{TensionLoop, TensionLoopSettings};
 //! use cdpr_model::presets;
 //! use nalgebra::{SMatrix, SVector};
 //!
 //! # fn main() -> Result<(), cdpr_hw::HwError> {
 //! // The inner loop of an 8-cable, 6-DOF robot: PI on the tension error, at 1 kHz.
 //! let model = presets::hrpcable();
-//! let mut tension = TensionLoop::<6, 8>::new(&TensionLoopConfig::default(), &model.winch)?;
+//! let mut tension = TensionLoop::<6, 8>::new(&TensionLoopSettings::default(), &model.winch)?;
 //! let desired = SVector::<f64, 8>::repeat(150.0);
 //! let measured = SVector::<f64, 8>::repeat(140.0);
 //! let w = SMatrix::<f64, 6, 8>::zeros(); // no feedforward without motion
@@ -30,9 +30,12 @@
 //! # }
 //! ```
 //!
-//! Modules: [`hardware`] (traits, CiA-402 mapping, clocks), [`tension`] (the PI loop and
-//! its tuning), [`estimator`] (FK from the encoders), [`supervisor`] (checks and the safe
-//! state), [`limits`] (decorators), [`log`] (records and CSV), [`runner`] (the loop).
+//! Modules: [`hardware`] (traits, CiA-402 mapping, clocks), [`limits`] (decorators),
+//! [`tension`] (the PI loop and its tuning), [`estimator`] (FK from the encoders),
+//! [`supervisor`] (checks and the safe state), [`runner`] (the loop and its ticks),
+//! [`observe`] (statistics, records, the threaded CSV log), [`log`] (records and the CSV
+//! format), [`mod@run`] (a whole run on a machine), [`controllers`] (a constant-tension
+//! controller for bring-up).
 #![forbid(unsafe_code)]
 
 pub mod controllers;
@@ -41,22 +44,28 @@ pub mod estimator;
 pub mod hardware;
 pub mod limits;
 pub mod log;
+pub mod observe;
+pub mod run;
 pub mod runner;
 pub mod supervisor;
 pub mod tension;
 
 pub use controllers::ConstantTensions;
 pub use error::{HwError, Result};
-pub use estimator::{Estimate, EstimatorConfig, PoseEstimator};
+pub use estimator::{Estimate, EstimatorSettings, PoseEstimator};
 pub use hardware::{
-    AxisState, Backend, Clock, DriveFault, DriveFeedback, GroundTruth, ManualClock, MonotonicClock,
+    AxisState, Backend, Clock, DriveFault, DriveFeedback, ManualClock, MonotonicClock,
     TensionReading, TensionSensors, WinchDrives,
 };
 pub use limits::{AccelerationLimiter, VelocityLimiter};
 pub use log::{CsvLog, Record};
-pub use runner::{
-    ControllerTimeStats, Extremes, RunMode, RunSummary, Runner, RunnerConfig, TimingStats,
-    TrackingStats, pose_error,
+pub use observe::{
+    Backpressure, ControllerTimeStats, CsvFinished, CsvObserver, Extremes, Observer, Recorder,
+    RunSummary, Statistics, TrackingStats,
 };
-pub use supervisor::{Signal, Supervisor, SupervisorConfig, Trip, TripReason};
-pub use tension::{TensionLoop, TensionLoopConfig};
+pub use run::{Observers, RunSettings, run};
+pub use runner::{
+    CommandCheck, ControlStep, RunMode, Runner, RunnerSettings, Tick, TimingStats, pose_error,
+};
+pub use supervisor::{Signal, Supervisor, SupervisorSettings, Trip, TripReason};
+pub use tension::{TensionLoop, TensionLoopSettings};

@@ -6,13 +6,14 @@
 //! (the other order would ramp towards a speed the inner clamp then cuts, and lag behind
 //! on the way down).
 //! The wrappers forward [`TensionSensors`] and [`Backend`] too, so the wrapped value is still
-//! a complete backend for the runner.
+//! a complete backend for the runner ([`inner`](VelocityLimiter::inner) reaches what else
+//! the wrapped backend offers).
 
 use nalgebra::SVector;
 
 use crate::error::{Result, positive};
 use crate::hardware::{
-    Backend, DriveFault, DriveFeedback, GroundTruth, TensionReading, TensionSensors, WinchDrives,
+    Backend, DriveFault, DriveFeedback, TensionReading, TensionSensors, WinchDrives,
 };
 
 /// Clamps every velocity command to `[-limit_i, limit_i]`; a non-finite command becomes 0.
@@ -158,9 +159,6 @@ macro_rules! forward_sensors_and_backend {
         impl<D: Backend<N, M>, const N: usize, const M: usize> Backend<N, M> for $t<D, M> {
             fn advance_to(&mut self, time: f64) {
                 self.inner.advance_to(time)
-            }
-            fn ground_truth(&self) -> Option<GroundTruth<N, M>> {
-                self.inner.ground_truth()
             }
         }
     };

@@ -1,10 +1,11 @@
 //! Per-tick records and their CSV log.
 //!
-//! A [`Record`] is `Copy` and fixed-size. [`CsvLog`] writes one CSV row per record into a
-//! `BufWriter`, formatting floats with `zmij` (shortest round-trip, into a stack buffer)
-//! and the rest with `write!`, so the hot loop allocates nothing: the buffer is allocated once and flushed to the file in chunks of
-//! [`CSV_BUFFER`] bytes. The floats round-trip exactly, which the
-//! replay backend of `cdpr-sim` relies on.
+//! A [`Record`] is `Copy` and fixed-size. [`CsvLog`] writes one CSV row per record,
+//! formatting floats with `zmij` (shortest round-trip, into a stack buffer) and the rest
+//! with `write!`, so that a row allocates nothing. The floats round-trip exactly, which the
+//! replay backend of `cdpr-sim` relies on. During a run the rows are written on a writer
+//! thread, off the loop ([`CsvObserver`](crate::CsvObserver)), into a `BufWriter` of
+//! [`CSV_BUFFER`] bytes.
 //!
 //! Columns (cables and axes counted from 1, pose and twist components named after the
 //! motion pattern, e.g. `px py pz alpha beta gamma` and `vx vy vz wx wy wz` for spatial):
@@ -224,7 +225,7 @@ impl<W: Write> CsvLog<W> {
     }
 
     /// Flushes and returns the writer.
-    pub fn finish(mut self) -> Result<W> {
+    pub fn finish(mut self) -> std::io::Result<W> {
         self.out.flush()?;
         Ok(self.out)
     }

@@ -1,39 +1,50 @@
 //! The multi-rate loop: outer controller (MPC, default 100 Hz), tension loop (1 kHz),
-//! plant (10 kHz in simulation), with the supervisor checked at every tick and a per-tick
-//! log.
+//! and whatever the backend runs underneath (the plant at 10 kHz in simulation), with the
+//! supervisor checked at every tick.
 //!
-//! The runner's tick is the tension loop's. At each tick it brings the backend to the tick
-//! time ([`Backend::advance_to`]: the simulator integrates, hardware exchanges process
-//! data), reads drives and load pins, runs the supervisor's feedback checks, estimates the
-//! pose by FK from the encoders, runs the controller when the tick is one of its sampling
-//! instants (its period must be a whole number of ticks), runs the tension loop and sends
-//! the motor velocities (zero once tripped). `cdpr_sim::simulate` does all of it in one call for a
-//! scenario.
+//! The runner's tick is the tension loop's. [`Runner::tick`] is a fixed sequence of steps:
 //!
-//! In [`RunMode::RealTime`] the runner waits on its [`Clock`] for each tick, measures the
-//! wake-up latency and period jitter, and counts an overrun (a missed deadline) for each
-//! tick whose work ends after the next tick's start. In [`RunMode::Simulation`] it runs as
-//! fast as the CPU allows; the clock then only times the controller, and deadlines are
-//! missed only through injected controller stalls.
+//! 1. **pace**: in [`RunMode::RealTime`], wait on the [`Clock`] for the tick's time and
+//!    measure the wake-up latency and period jitter;
+//! 2. **read**: bring the backend to the tick time ([`Backend::advance_to`]: the simulator
+//!    integrates, hardware exchanges process data), read drives and load pins;
+//! 3. **check feedback**: the supervisor's checks on the readings;
+//! 4. **estimate**: the pose by FK from the encoders, and the supervisor's check of it;
+//! 5. **control**: at the controller's sampling instants (its period must be a whole
+//!    number of ticks), the controller's step and the supervisor's filter of its command;
+//! 6. **tension loop**: motor velocities from the tension set-points (zero once tripped);
+//! 7. **command**: the supervisor's gate, then the velocities to the drives;
+//! 8. **deadline**: whether the tick met its deadline;
+//! 9. **record**: what happened, returned as a [`Tick`].
 //!
-//! Nothing in [`Runner::tick`] allocates: the reference window, the record buffer, the
-//! controller-time buffer and the CSV buffer are sized at construction.
+//! The runner keeps no statistics and writes no log: a [`Tick`] goes to
+//! [`Observer`]s ([`Statistics`](crate::Statistics), [`Recorder`](crate::Recorder),
+//! [`CsvObserver`](crate::CsvObserver)), composed with the runner by [`crate::run()`] on
+//! a machine and by `cdpr_sim::simulate` in simulation, which also fills in the true state
+//! ([`Tick::set_truth`]).
+//!
+//! A controller that returns [`ControlError::DeadlineMissed`] has no result this period:
+//! the runner holds the last command, counts a missed deadline and counts and times no
+//! step, exactly as when a real controller overruns. In [`RunMode::RealTime`] the runner
+//! also counts an overrun (a missed deadline) for each tick whose work ends after the next
+//! tick's start; in [`RunMode::Simulation`] it runs as fast as the CPU allows and the clock
+//! only times the controller.
+//!
+//! Nothing in [`Runner::tick`] allocates: the reference window is sized at construction.
 
-use std::io::Write;
-use std::path::PathBuf;
-
-use cdpr_kinematics::control::{Controller, ControllerInput, SolveStatus};
+use cdpr_kinematics::control::{ControlError, Controller, ControllerInput, SolveStatus};
 use cdpr_kinematics::trajectory::{Reference, TrajectorySample};
 use cdpr_model::Robot;
 use cdpr_model::pose::rotation_log;
 use nalgebra::SVector;
 
 use crate::error::{HwError, Result, positive, rate_ratio};
-use crate::estimator::{EstimatorConfig, PoseEstimator};
-use crate::hardware::{Backend, Clock};
-use crate::log::{CsvLog, Record};
-use crate::supervisor::{Supervisor, SupervisorConfig, Trip};
-use crate::tension::{TensionLoop, TensionLoopConfig};
+use crate::estimator::{Estimate, EstimatorSettings, PoseEstimator};
+use crate::hardware::{Backend, Clock, TensionReading};
+use crate::log::Record;
+use crate::observe::Observer;
+use crate::supervisor::{Supervisor, SupervisorSettings};
+use crate::tension::{TensionLoop, TensionLoopSettings};
 
 /// How the runner paces its ticks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -47,131 +58,57 @@ pub enum RunMode {
 
 /// Settings of the runner.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RunnerConfig {
+#[non_exhaustive]
+pub struct RunnerSettings {
     /// The tension loop; its `rate` is the runner's tick rate (default 1 kHz).
-    pub tension_loop: TensionLoopConfig,
+    pub tension_loop: TensionLoopSettings,
     /// The pose estimator.
-    pub estimator: EstimatorConfig,
+    pub estimator: EstimatorSettings,
     /// The supervisor's thresholds.
-    pub supervisor: SupervisorConfig,
+    pub supervisor: SupervisorSettings,
     /// Pacing.
     pub mode: RunMode,
     /// Log every this many ticks (default 1: every tick).
     pub log_every: usize,
 }
 
-impl Default for RunnerConfig {
+impl Default for RunnerSettings {
     fn default() -> Self {
-        RunnerConfig {
-            tension_loop: TensionLoopConfig::default(),
-            estimator: EstimatorConfig::default(),
-            supervisor: SupervisorConfig::default(),
+        RunnerSettings {
+            tension_loop: TensionLoopSettings::default(),
+            estimator: EstimatorSettings::default(),
+            supervisor: SupervisorSettings::default(),
             mode: RunMode::Simulation,
             log_every: 1,
         }
     }
 }
 
-/// Maximum, RMS and sample count of a tracking error.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TrackingStats {
-    /// Largest translation error (m).
-    pub max_translation: f64,
-    /// RMS translation error (m).
-    pub rms_translation: f64,
-    /// Largest orientation error: the angle of `R_a^T R_b` (rad).
-    pub max_orientation: f64,
-    /// RMS orientation error (rad).
-    pub rms_orientation: f64,
-    /// Samples.
-    pub samples: u64,
-}
-
-#[derive(Debug, Clone, Copy, Default)]
-struct TrackingAccumulator {
-    max_t: f64,
-    sum_t2: f64,
-    max_o: f64,
-    sum_o2: f64,
-    n: u64,
-}
-
-impl TrackingAccumulator {
-    fn add(&mut self, translation: f64, orientation: f64) {
-        if translation.is_finite() && orientation.is_finite() {
-            self.max_t = self.max_t.max(translation);
-            self.max_o = self.max_o.max(orientation);
-            self.sum_t2 += translation * translation;
-            self.sum_o2 += orientation * orientation;
-            self.n += 1;
-        }
+impl RunnerSettings {
+    /// Sets the tension loop (its rate is the tick rate).
+    pub fn tension_loop(mut self, tension_loop: TensionLoopSettings) -> Self {
+        self.tension_loop = tension_loop;
+        self
     }
-    fn stats(&self) -> TrackingStats {
-        let n = self.n.max(1) as f64;
-        TrackingStats {
-            max_translation: self.max_t,
-            rms_translation: (self.sum_t2 / n).sqrt(),
-            max_orientation: self.max_o,
-            rms_orientation: (self.sum_o2 / n).sqrt(),
-            samples: self.n,
-        }
+    /// Sets the pose estimator.
+    pub fn estimator(mut self, estimator: EstimatorSettings) -> Self {
+        self.estimator = estimator;
+        self
     }
-}
-
-/// Smallest and largest value seen (over all cables); `(inf, -inf)` when none.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Extremes {
-    /// Smallest.
-    pub min: f64,
-    /// Largest.
-    pub max: f64,
-}
-
-impl Default for Extremes {
-    fn default() -> Self {
-        Extremes { min: f64::INFINITY, max: f64::NEG_INFINITY }
+    /// Sets the supervisor's thresholds.
+    pub fn supervisor(mut self, supervisor: SupervisorSettings) -> Self {
+        self.supervisor = supervisor;
+        self
     }
-}
-
-impl Extremes {
-    fn add_all<const M: usize>(&mut self, v: &SVector<f64, M>) {
-        for x in v.iter().filter(|x| x.is_finite()) {
-            self.min = self.min.min(*x);
-            self.max = self.max.max(*x);
-        }
+    /// Sets the pacing.
+    pub fn mode(mut self, mode: RunMode) -> Self {
+        self.mode = mode;
+        self
     }
-}
-
-/// Statistics of the controller's compute time (s).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ControllerTimeStats {
-    /// Controller steps timed.
-    pub steps: usize,
-    /// Median.
-    pub median: f64,
-    /// 99th percentile (nearest rank).
-    pub p99: f64,
-    /// Largest.
-    pub max: f64,
-    /// Mean.
-    pub mean: f64,
-}
-
-impl ControllerTimeStats {
-    fn from_samples(samples: &[f64]) -> Self {
-        if samples.is_empty() {
-            return Self::default();
-        }
-        let mut s = samples.to_vec();
-        s.sort_by(f64::total_cmp);
-        let rank = |p: f64| s[((p * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1];
-        ControllerTimeStats {
-            steps: s.len(),
-            median: rank(0.5),
-            p99: rank(0.99),
-            max: s[s.len() - 1],
-            mean: s.iter().sum::<f64>() / s.len() as f64,
-        }
+    /// Logs every `ticks` ticks (at least 1).
+    pub fn log_every(mut self, ticks: usize) -> Self {
+        self.log_every = ticks;
+        self
     }
 }
 
@@ -194,61 +131,89 @@ pub struct TimingStats {
     pub rms_period_jitter: f64,
 }
 
-/// What a run produced: statistics and the logged series.
-#[derive(Debug, Clone)]
-pub struct RunSummary<const N: usize, const M: usize> {
-    /// The controller's [`Controller::name`].
-    pub controller: &'static str,
-    /// Simulated (or run) time (s).
-    pub simulated_time: f64,
-    /// Wall-clock time of the run (s).
-    pub wall_time: f64,
-    /// Tension-loop ticks.
-    pub ticks: u64,
-    /// Controller steps.
-    pub controller_steps: u64,
-    /// The supervisor's trip, if any.
-    pub trip: Option<Trip>,
-    /// True pose against desired pose (`None` without ground truth).
-    pub tracking: Option<TrackingStats>,
-    /// Estimated pose against desired pose (what the paper reports).
-    pub estimated_tracking: TrackingStats,
-    /// Estimated pose against true pose (`None` without ground truth).
-    pub estimation_error: Option<TrackingStats>,
-    /// The controller's tensions, before the clamp (N).
-    pub commanded_tension: Extremes,
-    /// The set-points applied to the tension loop (N).
-    pub applied_tension: Extremes,
-    /// Measured tensions (N).
-    pub measured_tension: Extremes,
-    /// Controller steps with a tension outside the limits (before the clamp).
-    pub limit_violations: u64,
-    /// Largest `|W tau - w_requested|` the controller reported (N, N m): how much of the
-    /// wrench a wrench-requesting controller lost; 0 for the MPC.
-    pub max_wrench_error: f64,
-    /// Tension limits of the runner's model (N).
-    pub tension_limits: (SVector<f64, M>, SVector<f64, M>),
-    /// Controller compute time.
-    pub controller_time: ControllerTimeStats,
-    /// Real-time bookkeeping.
-    pub timing: TimingStats,
-    /// The logged records (every [`RunnerConfig::log_every`] ticks), when kept.
-    pub records: Vec<Record<N, M>>,
-    /// The CSV log written, if any.
-    pub log_path: Option<PathBuf>,
+/// How the supervisor took a controller's command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandCheck {
+    /// Within the limits: applied as it was.
+    Accepted,
+    /// Outside the limits: clamped and applied.
+    Clamped,
+    /// Refused (non-finite, or clamped with `trip_on_command_clamp`): the supervisor tripped.
+    Rejected,
 }
 
-impl<const N: usize, const M: usize> RunSummary<N, M> {
-    /// Tracking statistics (true against desired, estimated against desired) over the
-    /// logged records with `start <= time < end`.
-    pub fn tracking_between(&self, start: f64, end: f64) -> (TrackingStats, TrackingStats) {
-        let mut truth = TrackingAccumulator::default();
-        let mut est = TrackingAccumulator::default();
-        for r in self.records.iter().filter(|r| r.time >= start && r.time < end) {
-            truth.add(r.translation_error, r.orientation_error);
-            est.add(r.estimated_translation_error, r.estimated_orientation_error);
+impl CommandCheck {
+    /// Whether the command left the tension limits (clamped or refused for it).
+    pub fn violated_limits(self) -> bool {
+        self != CommandCheck::Accepted
+    }
+}
+
+/// What the controller did at a sampling instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControlStep<const M: usize> {
+    /// It returned tensions.
+    Command {
+        /// Its compute time (s).
+        elapsed: f64,
+        /// Its tensions, before the supervisor's clamp (N).
+        tensions: SVector<f64, M>,
+        /// `|W tau - w_requested|` it reported.
+        wrench_error: f64,
+        /// How the supervisor took them.
+        check: CommandCheck,
+    },
+    /// It failed; its safe hold applies once the supervisor has counted enough failures.
+    Failed {
+        /// Its compute time (s).
+        elapsed: f64,
+    },
+    /// It had no result this period ([`ControlError::DeadlineMissed`]): the last command
+    /// holds, a missed deadline is counted, and the step is neither counted nor timed.
+    Missed,
+}
+
+impl<const M: usize> ControlStep<M> {
+    /// The compute time of a step that ran (`None` for a missed one).
+    pub fn elapsed(&self) -> Option<f64> {
+        match *self {
+            ControlStep::Command { elapsed, .. } | ControlStep::Failed { elapsed } => Some(elapsed),
+            ControlStep::Missed => None,
         }
-        (truth.stats(), est.stats())
+    }
+}
+
+/// What one tick produced, for the [`Observer`]s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tick<const N: usize, const M: usize> {
+    /// The tick's record; its true pose, tensions and errors are NaN until
+    /// [`Tick::set_truth`].
+    pub record: Record<N, M>,
+    /// Whether the record is one of the logged ones ([`RunnerSettings::log_every`]).
+    pub logged: bool,
+    /// Which load pins reported a valid value.
+    pub tension_valid: [bool; M],
+    /// The controller's step, at a sampling instant while running.
+    pub control: Option<ControlStep<M>>,
+    /// Estimated against true pose, translation (m) and orientation (rad), when the true
+    /// state is known.
+    pub estimation_error: Option<(f64, f64)>,
+}
+
+impl<const N: usize, const M: usize> Tick<N, M> {
+    /// Fills in the true state (known in simulation and in recorded logs) and the errors
+    /// against it, measured on the runner's nominal `robot`.
+    pub fn set_truth(
+        &mut self,
+        robot: &Robot<N, M>,
+        pose: &SVector<f64, N>,
+        tensions: &SVector<f64, M>,
+    ) {
+        let r = &mut self.record;
+        r.true_pose = *pose;
+        r.true_tensions = *tensions;
+        (r.translation_error, r.orientation_error) = pose_error(robot, pose, &r.desired_pose);
+        self.estimation_error = Some(pose_error(robot, &r.estimated_pose, pose));
     }
 }
 
@@ -265,42 +230,9 @@ pub fn pose_error<const N: usize, const M: usize>(
     (translation, orientation)
 }
 
-/// The multi-rate loop. See the module docs.
-pub struct Runner<const N: usize, const M: usize> {
-    robot: Robot<N, M>,
-    config: RunnerConfig,
-    tension: TensionLoop<N, M>,
-    estimator: PoseEstimator<N, M>,
-    supervisor: Supervisor<M>,
-    period: f64,
-    controller_ratio: usize,
-    tick: u64,
-    window: Vec<TrajectorySample<N>>,
-    stalls: Vec<(f64, f64)>,
-    desired_tensions: SVector<f64, M>,
-    commanded_tensions: SVector<f64, M>,
-    predicted_twist: SVector<f64, N>,
-    last_status: Option<SolveStatus>,
-    last_iterations: usize,
-    last_controller_time: f64,
-    controller_steps: u64,
-    controller_times: Vec<f64>,
-    records: Vec<Record<N, M>>,
-    keep_records: bool,
-    csv: Option<CsvLog<Box<dyn Write>>>,
-    csv_error: Option<std::io::Error>,
-    log_path: Option<PathBuf>,
-    // Statistics.
-    tracking: TrackingAccumulator,
-    estimated_tracking: TrackingAccumulator,
-    estimation_error: TrackingAccumulator,
-    has_truth: bool,
-    commanded: Extremes,
-    applied: Extremes,
-    measured: Extremes,
-    limit_violations: u64,
-    max_wrench_error: f64,
-    // Timing.
+/// Wake-up latency, period jitter and overruns of real-time mode.
+#[derive(Debug, Clone, Copy, Default)]
+struct Pacing {
     origin: f64,
     last_wake: Option<f64>,
     overruns: u64,
@@ -309,7 +241,52 @@ pub struct Runner<const N: usize, const M: usize> {
     jitter_max: f64,
     jitter_sum2: f64,
     jitter_n: u64,
-    started: bool,
+}
+
+impl Pacing {
+    /// Waits for `start` and records the wake-up.
+    fn wait<K: Clock>(&mut self, clock: &mut K, start: f64, period: f64) {
+        clock.wait_until(start);
+        let wake = clock.now();
+        let latency = wake - start;
+        self.latency_sum += latency;
+        self.latency_max = self.latency_max.max(latency);
+        if let Some(prev) = self.last_wake {
+            let err = (wake - prev - period).abs();
+            self.jitter_max = self.jitter_max.max(err);
+            self.jitter_sum2 += err * err;
+            self.jitter_n += 1;
+        }
+        self.last_wake = Some(wake);
+    }
+
+    /// Whether the work of the tick that started at `start` ran past the next tick's start.
+    fn overran<K: Clock>(&mut self, clock: &mut K, start: f64, period: f64) -> bool {
+        let overrun = clock.now() > start + period;
+        self.overruns += overrun as u64;
+        overrun
+    }
+}
+
+/// The multi-rate loop. See the module docs.
+pub struct Runner<const N: usize, const M: usize> {
+    robot: Robot<N, M>,
+    settings: RunnerSettings,
+    tension: TensionLoop<N, M>,
+    estimator: PoseEstimator<N, M>,
+    supervisor: Supervisor<M>,
+    period: f64,
+    controller_ratio: usize,
+    tick: u64,
+    window: Vec<TrajectorySample<N>>,
+    // What holds between controller steps.
+    desired_tensions: SVector<f64, M>,
+    commanded_tensions: SVector<f64, M>,
+    predicted_twist: SVector<f64, N>,
+    last_status: Option<SolveStatus>,
+    last_iterations: usize,
+    last_controller_time: f64,
+    pacing: Pacing,
 }
 
 impl<const N: usize, const M: usize> core::fmt::Debug for Runner<N, M> {
@@ -324,30 +301,27 @@ impl<const N: usize, const M: usize> core::fmt::Debug for Runner<N, M> {
 impl<const N: usize, const M: usize> Runner<N, M> {
     /// A runner for the nominal `robot` (the model used for estimation and feedforward)
     /// and a controller of sampling period `controller_period` that needs `reference_len`
-    /// future reference samples. Buffers are sized for `duration` seconds.
+    /// future reference samples.
     pub fn new(
         robot: Robot<N, M>,
-        config: RunnerConfig,
+        settings: RunnerSettings,
         controller_period: f64,
         reference_len: usize,
-        duration: f64,
     ) -> Result<Self> {
-        let tension = TensionLoop::new(&config.tension_loop, &robot.model().winch)?;
+        let tension = TensionLoop::new(&settings.tension_loop, &robot.model().winch)?;
         let period = tension.period();
         let controller_period = positive("controller.period", controller_period)?;
         let controller_ratio = rate_ratio("controller.period", controller_period, period)?;
-        let duration = crate::error::non_negative("duration", duration)?;
-        if config.log_every == 0 {
-            return Err(HwError::InvalidConfig {
+        if settings.log_every == 0 {
+            return Err(HwError::InvalidSetting {
                 field: "runner.log_every",
                 value: 0.0,
                 reason: "must be at least 1",
             });
         }
         let supervisor =
-            Supervisor::new(config.supervisor, *robot.tension_min(), *robot.tension_max())?;
-        let estimator = PoseEstimator::new(&robot, &config.estimator);
-        let ticks = (duration / period).ceil() as usize + 2;
+            Supervisor::new(settings.supervisor, *robot.tension_min(), *robot.tension_max())?;
+        let estimator = PoseEstimator::new(&robot, &settings.estimator);
         let zero = TrajectorySample {
             time: 0.0,
             pose: SVector::zeros(),
@@ -362,70 +336,21 @@ impl<const N: usize, const M: usize> Runner<N, M> {
             period,
             controller_ratio,
             tick: 0,
-            stalls: Vec::new(),
             desired_tensions: *robot.tension_min(),
             commanded_tensions: *robot.tension_min(),
             predicted_twist: SVector::zeros(),
             last_status: None,
             last_iterations: 0,
             last_controller_time: 0.0,
-            controller_steps: 0,
-            controller_times: Vec::with_capacity(ticks / controller_ratio + 2),
-            records: Vec::with_capacity(ticks / config.log_every + 2),
-            keep_records: true,
-            csv: None,
-            csv_error: None,
-            log_path: None,
-            tracking: TrackingAccumulator::default(),
-            estimated_tracking: TrackingAccumulator::default(),
-            estimation_error: TrackingAccumulator::default(),
-            has_truth: false,
-            commanded: Extremes::default(),
-            applied: Extremes::default(),
-            measured: Extremes::default(),
-            limit_violations: 0,
-            max_wrench_error: 0.0,
-            origin: 0.0,
-            last_wake: None,
-            overruns: 0,
-            latency_sum: 0.0,
-            latency_max: 0.0,
-            jitter_max: 0.0,
-            jitter_sum2: 0.0,
-            jitter_n: 0,
-            started: false,
+            pacing: Pacing::default(),
             robot,
-            config,
+            settings,
         })
     }
 
-    /// Whether logged records are kept in memory (default true).
-    pub fn keep_records(&mut self, keep: bool) {
-        self.keep_records = keep;
-        if !keep {
-            self.records = Vec::new();
-        }
-    }
-
-    /// Writes the log as CSV to `path` (created with its directories).
-    pub fn log_to_csv(&mut self, path: &std::path::Path) -> Result<()> {
-        let file = std::fs::File::create({
-            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir)?;
-            }
-            path
-        })?;
-        let out: Box<dyn Write> =
-            Box::new(std::io::BufWriter::with_capacity(crate::log::CSV_BUFFER, file));
-        self.csv = Some(CsvLog::new(out, self.robot.motion_pattern(), M)?);
-        self.log_path = Some(path.to_path_buf());
-        Ok(())
-    }
-
-    /// Controller stalls to inject: `[start, end)` intervals in which every sampling
-    /// instant is a missed deadline.
-    pub fn inject_controller_stalls(&mut self, stalls: &[(f64, f64)]) {
-        self.stalls = stalls.to_vec();
+    /// The settings.
+    pub fn settings(&self) -> &RunnerSettings {
+        &self.settings
     }
 
     /// The tick period (s).
@@ -443,6 +368,16 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         self.tick as f64 * self.period
     }
 
+    /// Ticks run so far.
+    pub fn ticks(&self) -> u64 {
+        self.tick
+    }
+
+    /// How many ticks a run of `duration` seconds has: every tick at a time `<= duration`.
+    pub fn tick_count(&self, duration: f64) -> u64 {
+        (duration / self.period + 1e-9).floor() as u64 + 1
+    }
+
     /// The supervisor.
     pub fn supervisor(&self) -> &Supervisor<M> {
         &self.supervisor
@@ -453,9 +388,19 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         &self.robot
     }
 
-    /// The last logged record, if any is kept.
-    pub fn last_record(&self) -> Option<&Record<N, M>> {
-        self.records.last()
+    /// Real-time bookkeeping so far.
+    pub fn timing(&self) -> TimingStats {
+        let p = &self.pacing;
+        let ticks = self.tick;
+        TimingStats {
+            ticks,
+            overruns: p.overruns,
+            missed_deadlines: self.supervisor.missed_deadlines(),
+            max_wake_latency: p.latency_max,
+            mean_wake_latency: p.latency_sum / ticks.max(1) as f64,
+            max_period_jitter: p.jitter_max,
+            rms_period_jitter: (p.jitter_sum2 / p.jitter_n.max(1) as f64).sqrt(),
+        }
     }
 
     /// Explicit reset after a trip: the supervisor runs again, the tension loop starts
@@ -479,131 +424,148 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         backend.advance_to(0.0);
         let drives = backend.read_drives();
         let tensions = backend.read_tensions();
-        if let Some(i) = (0..M).find(|&i| !tensions.valid[i]) {
-            return Err(HwError::Kinematics {
-                reason: format!("cable {}: no valid tension at start", i + 1),
-            });
+        if let Some(cable) = (0..M).find(|&i| !tensions.valid[i]) {
+            return Err(HwError::Homing { cable, reason: "no valid tension" });
         }
         self.estimator.calibrate(&self.robot, home_pose, &drives.position, &tensions.tensions)?;
         self.desired_tensions = self.supervisor.clamp(&tensions.tensions);
         self.commanded_tensions = self.desired_tensions;
-        self.origin = clock.now();
+        self.pacing.origin = clock.now();
         self.tick = 0;
-        self.started = true;
         Ok(())
     }
 
-    fn stalled(&self, t: f64) -> bool {
-        self.stalls.iter().any(|&(a, b)| t >= a - 1e-12 && t < b - 1e-12)
-    }
-
-    /// One tick of the tension loop (and of the controller at its sampling instants).
+    /// One tick of the tension loop (and of the controller at its sampling instants). See
+    /// the module docs for its steps.
     pub fn tick<B, C, R, K>(
         &mut self,
         backend: &mut B,
         controller: &mut C,
         reference: &R,
         clock: &mut K,
-    ) where
+    ) -> Tick<N, M>
+    where
         B: Backend<N, M>,
         C: Controller<N, M>,
         R: Reference<N>,
         K: Clock,
     {
         let t = self.time();
-        let realtime = self.config.mode == RunMode::RealTime;
-        let deadline_start = self.origin + t;
+        let realtime = self.settings.mode == RunMode::RealTime;
+        let start = self.pacing.origin + t;
         if realtime {
-            clock.wait_until(deadline_start);
-            let wake = clock.now();
-            let latency = wake - deadline_start;
-            self.latency_sum += latency;
-            self.latency_max = self.latency_max.max(latency);
-            if let Some(prev) = self.last_wake {
-                let err = (wake - prev - self.period).abs();
-                self.jitter_max = self.jitter_max.max(err);
-                self.jitter_sum2 += err * err;
-                self.jitter_n += 1;
-            }
-            self.last_wake = Some(wake);
+            self.pacing.wait(clock, start, self.period);
         }
+
         backend.advance_to(t);
         let drives = backend.read_drives();
         let reading = backend.read_tensions();
-        let mut running = !self.supervisor.is_tripped();
-        if running {
-            running = self.supervisor.check_feedback(t, &drives, &reading, self.period);
-        }
+
+        let mut running = !self.supervisor.is_tripped()
+            && self.supervisor.check_feedback(t, &drives, &reading, self.period);
+
         let estimate = self.estimator.estimate(
             &self.robot,
             &drives.position,
             &drives.velocity,
             &reading.tensions,
         );
-        if running {
-            running = self.supervisor.check_estimate(t, &estimate);
+        running = running && self.supervisor.check_estimate(t, &estimate);
+
+        let control = (running && self.tick.is_multiple_of(self.controller_ratio as u64))
+            .then(|| self.control(t, &estimate, &reading, controller, reference, clock));
+        let missed = matches!(control, Some(ControlStep::Missed));
+        if control.is_some() && !realtime {
+            self.supervisor.deadline(t, missed);
         }
 
-        let controller_instant = self.tick.is_multiple_of(self.controller_ratio as u64);
-        let mut stall_missed = false;
-        let mut controller_update = false;
-        if controller_instant && running {
-            if self.stalled(t) {
-                stall_missed = true;
-            } else {
-                let dt = controller.period();
-                for (j, slot) in self.window.iter_mut().enumerate() {
-                    *slot = reference.sample(t + (j + 1) as f64 * dt);
-                }
-                let input = ControllerInput {
-                    time: t,
-                    pose: estimate.pose,
-                    twist: estimate.twist,
-                    reference: &self.window,
-                    measured_tensions: reading.tensions,
-                };
-                let c0 = clock.now();
-                let output = controller.step(&input);
-                let elapsed = clock.now() - c0;
+        let commands = self.tension_loop(&estimate, &reading);
+
+        let commands = self.supervisor.gate_motor_commands(t, &commands);
+        backend.command_velocity(&commands);
+
+        if realtime {
+            let overrun = self.pacing.overran(clock, start, self.period);
+            self.supervisor.deadline(t, overrun || missed);
+        }
+
+        let tick = self.record(t, reference, &estimate, &drives, &reading, commands, control);
+        self.tick += 1;
+        tick
+    }
+
+    /// The controller's step at a sampling instant, and the supervisor's filter of its
+    /// command.
+    fn control<C, R, K>(
+        &mut self,
+        t: f64,
+        estimate: &Estimate<N, M>,
+        reading: &TensionReading<M>,
+        controller: &mut C,
+        reference: &R,
+        clock: &mut K,
+    ) -> ControlStep<M>
+    where
+        C: Controller<N, M>,
+        R: Reference<N>,
+        K: Clock,
+    {
+        let dt = controller.period();
+        for (j, slot) in self.window.iter_mut().enumerate() {
+            *slot = reference.sample(t + (j + 1) as f64 * dt);
+        }
+        let input = ControllerInput {
+            time: t,
+            pose: estimate.pose,
+            twist: estimate.twist,
+            reference: &self.window,
+            measured_tensions: reading.tensions,
+        };
+        let c0 = clock.now();
+        let output = controller.step(&input);
+        let elapsed = clock.now() - c0;
+        match output {
+            Err(ControlError::DeadlineMissed) => ControlStep::Missed,
+            Ok(out) => {
                 self.last_controller_time = elapsed;
-                if self.controller_times.len() < self.controller_times.capacity() {
-                    self.controller_times.push(elapsed);
-                }
-                self.controller_steps += 1;
-                controller_update = true;
-                match output {
-                    Ok(out) => {
-                        self.commanded_tensions = out.tensions;
-                        self.last_status = Some(out.status);
-                        self.last_iterations = out.iterations;
-                        self.commanded.add_all(&out.tensions);
-                        if out.wrench_error.is_finite() {
-                            self.max_wrench_error = self.max_wrench_error.max(out.wrench_error);
-                        }
-                        if let Some((tensions, clamped)) =
-                            self.supervisor.filter_command(t, &out.tensions, &out.predicted_twist)
-                        {
+                self.commanded_tensions = out.tensions;
+                self.last_status = Some(out.status);
+                self.last_iterations = out.iterations;
+                let check =
+                    match self.supervisor.filter_command(t, &out.tensions, &out.predicted_twist) {
+                        Some((tensions, clamped)) => {
                             self.desired_tensions = tensions;
                             self.predicted_twist = out.predicted_twist;
-                            self.limit_violations += clamped as u64;
-                        } else {
-                            self.limit_violations += 1;
+                            if clamped { CommandCheck::Clamped } else { CommandCheck::Accepted }
                         }
-                    }
-                    Err(_) => {
-                        if self.supervisor.controller_failed(t) {
-                            self.desired_tensions = self.supervisor.clamp(&controller.safe_hold());
-                            self.predicted_twist = SVector::zeros();
-                        }
-                    }
+                        None => CommandCheck::Rejected,
+                    };
+                ControlStep::Command {
+                    elapsed,
+                    tensions: out.tensions,
+                    wrench_error: out.wrench_error,
+                    check,
                 }
             }
-            if !realtime {
-                self.supervisor.deadline(t, stall_missed);
+            Err(_) => {
+                self.last_controller_time = elapsed;
+                if self.supervisor.controller_failed(t) {
+                    self.desired_tensions = self.supervisor.clamp(&controller.safe_hold());
+                    self.predicted_twist = SVector::zeros();
+                }
+                ControlStep::Failed { elapsed }
             }
         }
+    }
 
-        let commands = if self.supervisor.is_tripped() {
+    /// The tension loop's motor velocities; zero, with its integrators cleared, once
+    /// tripped.
+    fn tension_loop(
+        &mut self,
+        estimate: &Estimate<N, M>,
+        reading: &TensionReading<M>,
+    ) -> SVector<f64, M> {
+        if self.supervisor.is_tripped() {
             self.tension.reset();
             SVector::zeros()
         } else {
@@ -613,82 +575,61 @@ impl<const N: usize, const M: usize> Runner<N, M> {
                 &estimate.wrench_matrix,
                 &self.predicted_twist,
             )
-        };
-        let commands = self.supervisor.gate_motor_commands(t, &commands);
-        backend.command_velocity(&commands);
-
-        if realtime {
-            let end = clock.now();
-            let overrun = end > deadline_start + self.period;
-            self.overruns += overrun as u64;
-            self.supervisor.deadline(t, overrun || stall_missed);
         }
+    }
 
-        // Statistics and log.
+    #[allow(clippy::too_many_arguments)]
+    fn record<R: Reference<N>>(
+        &self,
+        t: f64,
+        reference: &R,
+        estimate: &Estimate<N, M>,
+        drives: &crate::hardware::DriveFeedback<M>,
+        reading: &TensionReading<M>,
+        commands: SVector<f64, M>,
+        control: Option<ControlStep<M>>,
+    ) -> Tick<N, M> {
         let desired = reference.sample(t).pose;
-        let truth = backend.ground_truth();
         let (et, eo) = pose_error(&self.robot, &estimate.pose, &desired);
-        self.estimated_tracking.add(et, eo);
-        let (true_pose, true_tensions, (tt, to)) = match &truth {
-            Some(g) => {
-                self.has_truth = true;
-                let e = pose_error(&self.robot, &g.pose, &desired);
-                self.tracking.add(e.0, e.1);
-                let (ft, fo) = pose_error(&self.robot, &estimate.pose, &g.pose);
-                self.estimation_error.add(ft, fo);
-                (g.pose, g.tensions, e)
-            }
-            None => (SVector::repeat(f64::NAN), SVector::repeat(f64::NAN), (f64::NAN, f64::NAN)),
+        let unknown = f64::NAN;
+        let record = Record {
+            time: t,
+            desired_pose: desired,
+            estimated_pose: estimate.pose,
+            true_pose: SVector::repeat(unknown),
+            estimated_twist: estimate.twist,
+            commanded_tensions: self.commanded_tensions,
+            desired_tensions: self.desired_tensions,
+            measured_tensions: reading.tensions,
+            true_tensions: SVector::repeat(unknown),
+            motor_positions: drives.position,
+            motor_velocities: drives.velocity,
+            motor_commands: commands,
+            controller_update: control.is_some_and(|c| c.elapsed().is_some()),
+            qp_iterations: self.last_iterations,
+            qp_status: self.last_status,
+            controller_time: self.last_controller_time,
+            fk_iterations: estimate.iterations,
+            fk_residual: estimate.residual,
+            translation_error: unknown,
+            orientation_error: unknown,
+            estimated_translation_error: et,
+            estimated_orientation_error: eo,
+            trip: self.supervisor.trip().map(|t| t.reason),
         };
-        self.applied.add_all(&self.desired_tensions);
-        for i in 0..M {
-            if reading.valid[i] && reading.tensions[i].is_finite() {
-                self.measured.min = self.measured.min.min(reading.tensions[i]);
-                self.measured.max = self.measured.max.max(reading.tensions[i]);
-            }
+        Tick {
+            record,
+            logged: self.tick.is_multiple_of(self.settings.log_every as u64),
+            tension_valid: reading.valid,
+            control,
+            estimation_error: None,
         }
-        if self.tick.is_multiple_of(self.config.log_every as u64) {
-            let record = Record {
-                time: t,
-                desired_pose: desired,
-                estimated_pose: estimate.pose,
-                true_pose,
-                estimated_twist: estimate.twist,
-                commanded_tensions: self.commanded_tensions,
-                desired_tensions: self.desired_tensions,
-                measured_tensions: reading.tensions,
-                true_tensions,
-                motor_positions: drives.position,
-                motor_velocities: drives.velocity,
-                motor_commands: commands,
-                controller_update,
-                qp_iterations: self.last_iterations,
-                qp_status: self.last_status,
-                controller_time: self.last_controller_time,
-                fk_iterations: estimate.iterations,
-                fk_residual: estimate.residual,
-                translation_error: tt,
-                orientation_error: to,
-                estimated_translation_error: et,
-                estimated_orientation_error: eo,
-                trip: self.supervisor.trip().map(|t| t.reason),
-            };
-            if let Some(csv) = &mut self.csv
-                && self.csv_error.is_none()
-                && let Err(e) = csv.write(&record)
-            {
-                self.csv_error = Some(e);
-            }
-            if self.keep_records && self.records.len() < self.records.capacity() {
-                self.records.push(record);
-            }
-        }
-        self.tick += 1;
     }
 
     /// Runs ticks until the run time exceeds `duration` (or the first trip, with
-    /// `stop_on_trip`).
-    pub fn run<B, C, R, K>(
+    /// `stop_on_trip`), handing each to `observer`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run<B, C, R, K, O>(
         &mut self,
         backend: &mut B,
         controller: &mut C,
@@ -696,59 +637,21 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         clock: &mut K,
         duration: f64,
         stop_on_trip: bool,
+        observer: &mut O,
     ) where
         B: Backend<N, M>,
         C: Controller<N, M>,
         R: Reference<N>,
         K: Clock,
+        O: Observer<N, M>,
     {
-        let ticks = (duration / self.period + 1e-9).floor() as u64 + 1;
+        let ticks = self.tick_count(duration);
         while self.tick < ticks {
-            self.tick(backend, controller, reference, clock);
+            let tick = self.tick(backend, controller, reference, clock);
+            observer.observe(&tick);
             if stop_on_trip && self.supervisor.is_tripped() {
                 break;
             }
         }
-    }
-
-    /// Flushes the CSV log and returns the summary.
-    pub fn finish(mut self, controller: &'static str, wall_time: f64) -> Result<RunSummary<N, M>> {
-        if let Some(csv) = self.csv.take() {
-            csv.finish()?;
-        }
-        if let Some(e) = self.csv_error.take() {
-            return Err(HwError::Io(e));
-        }
-        let jn = self.jitter_n.max(1) as f64;
-        let ticks = self.tick;
-        Ok(RunSummary {
-            controller,
-            simulated_time: ticks.saturating_sub(1) as f64 * self.period,
-            wall_time,
-            ticks,
-            controller_steps: self.controller_steps,
-            trip: self.supervisor.trip(),
-            tracking: self.has_truth.then(|| self.tracking.stats()),
-            estimated_tracking: self.estimated_tracking.stats(),
-            estimation_error: self.has_truth.then(|| self.estimation_error.stats()),
-            commanded_tension: self.commanded,
-            applied_tension: self.applied,
-            measured_tension: self.measured,
-            limit_violations: self.limit_violations,
-            max_wrench_error: self.max_wrench_error,
-            tension_limits: (*self.robot.tension_min(), *self.robot.tension_max()),
-            controller_time: ControllerTimeStats::from_samples(&self.controller_times),
-            timing: TimingStats {
-                ticks,
-                overruns: self.overruns,
-                missed_deadlines: self.supervisor.missed_deadlines(),
-                max_wake_latency: self.latency_max,
-                mean_wake_latency: self.latency_sum / ticks.max(1) as f64,
-                max_period_jitter: self.jitter_max,
-                rms_period_jitter: (self.jitter_sum2 / jn).sqrt(),
-            },
-            records: self.records,
-            log_path: self.log_path,
-        })
     }
 }

@@ -7,19 +7,19 @@
 //! 3. non-finite motor positions, velocities or tensions ([`TripReason::NonFinite`]);
 //! 4. an encoder position that moved inconsistently with the reported velocity
 //!    ([`TripReason::EncoderJump`]): `|dq - (v_k + v_{k-1}) dt / 2|` above
-//!    [`SupervisorConfig::encoder_jump_tolerance`];
-//! 5. a load pin whose value has not changed over [`SupervisorConfig::stuck_samples`] new
+//!    [`SupervisorSettings::encoder_jump_tolerance`];
+//! 5. a load pin whose value has not changed over [`SupervisorSettings::stuck_samples`] new
 //!    samples ([`TripReason::TensionSensorStuck`]; real load pins always show some noise);
-//! 6. a slack cable: a measured tension under [`SupervisorConfig::slack_threshold`]
+//! 6. a slack cable: a measured tension under [`SupervisorSettings::slack_threshold`]
 //!    ([`TripReason::SlackCable`]);
 //! 7. a measured tension outside `[tau_min - margin, tau_max + margin]`
 //!    ([`TripReason::TensionOutOfRange`]);
 //! 8. the FK not converging, or its length residual above
-//!    [`SupervisorConfig::fk_residual_limit`] ([`TripReason::FkNotConverged`]), or a
+//!    [`SupervisorSettings::fk_residual_limit`] ([`TripReason::FkNotConverged`]), or a
 //!    non-finite estimate;
 //! 9. the controller's output: non-finite tensions or twist trip
 //!    ([`TripReason::NonFinite`]); tensions outside the limits are **clamped and flagged**
-//!    (counted; they trip only with [`SupervisorConfig::trip_on_command_clamp`]);
+//!    (counted; they trip only with [`SupervisorSettings::trip_on_command_clamp`]);
 //!    repeated controller errors trip ([`TripReason::ControllerFailed`]);
 //! 10. too many consecutive missed deadlines ([`TripReason::MissedDeadlines`]).
 //!
@@ -42,7 +42,8 @@ use crate::hardware::{DriveFeedback, TensionReading};
 
 /// Thresholds of the supervisor.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SupervisorConfig {
+#[non_exhaustive]
+pub struct SupervisorSettings {
     /// Allowed excursion of measured tensions beyond the limits (N).
     pub tension_margin: f64,
     /// A measured tension below this means a slack cable (N).
@@ -53,8 +54,9 @@ pub struct SupervisorConfig {
     pub max_consecutive_missed_deadlines: u32,
     /// Trip after this many consecutive controller errors.
     pub max_consecutive_controller_errors: u32,
-    /// A load pin whose value repeats over this many new samples is stuck (0 disables).
-    pub stuck_samples: u32,
+    /// A load pin whose value repeats over this many new samples is stuck; `None` never
+    /// calls a pin stuck.
+    pub stuck_samples: Option<u32>,
     /// Largest position change unexplained by the reported velocity (rad at the motor).
     pub encoder_jump_tolerance: f64,
     /// Tolerance before a commanded tension counts as outside the limits (N).
@@ -63,22 +65,70 @@ pub struct SupervisorConfig {
     pub trip_on_command_clamp: bool,
 }
 
-impl Default for SupervisorConfig {
+impl Default for SupervisorSettings {
     /// 40 N margin, 20 N slack threshold, 1 mm FK residual, 3 missed deadlines, 3
     /// controller errors, 50 identical samples, 0.05 rad encoder jump, 1e-6 N command
     /// tolerance, clamp without tripping.
     fn default() -> Self {
-        SupervisorConfig {
+        SupervisorSettings {
             tension_margin: 40.0,
             slack_threshold: 20.0,
             fk_residual_limit: 1e-3,
             max_consecutive_missed_deadlines: 3,
             max_consecutive_controller_errors: 3,
-            stuck_samples: 50,
+            stuck_samples: Some(50),
             encoder_jump_tolerance: 0.05,
             command_tolerance: 1e-6,
             trip_on_command_clamp: false,
         }
+    }
+}
+
+impl SupervisorSettings {
+    /// Sets the allowed excursion of measured tensions beyond the limits (N).
+    pub fn tension_margin(mut self, margin: f64) -> Self {
+        self.tension_margin = margin;
+        self
+    }
+    /// Sets the tension under which a cable counts as slack (N).
+    pub fn slack_threshold(mut self, threshold: f64) -> Self {
+        self.slack_threshold = threshold;
+        self
+    }
+    /// Sets the largest acceptable FK length residual (m).
+    pub fn fk_residual_limit(mut self, limit: f64) -> Self {
+        self.fk_residual_limit = limit;
+        self
+    }
+    /// Sets how many consecutive missed deadlines trip.
+    pub fn max_consecutive_missed_deadlines(mut self, count: u32) -> Self {
+        self.max_consecutive_missed_deadlines = count;
+        self
+    }
+    /// Sets how many consecutive controller errors trip.
+    pub fn max_consecutive_controller_errors(mut self, count: u32) -> Self {
+        self.max_consecutive_controller_errors = count;
+        self
+    }
+    /// Sets after how many identical new samples a load pin is stuck (`None`: never).
+    pub fn stuck_samples(mut self, samples: Option<u32>) -> Self {
+        self.stuck_samples = samples;
+        self
+    }
+    /// Sets the largest position change unexplained by the velocity (rad at the motor).
+    pub fn encoder_jump_tolerance(mut self, tolerance: f64) -> Self {
+        self.encoder_jump_tolerance = tolerance;
+        self
+    }
+    /// Sets the tolerance before a commanded tension counts as outside the limits (N).
+    pub fn command_tolerance(mut self, tolerance: f64) -> Self {
+        self.command_tolerance = tolerance;
+        self
+    }
+    /// Sets whether a clamped command trips.
+    pub fn trip_on_command_clamp(mut self, trip: bool) -> Self {
+        self.trip_on_command_clamp = trip;
+        self
     }
 }
 
@@ -208,7 +258,7 @@ pub struct Trip {
 /// The supervisor's state machine: running, or tripped with a reason until reset.
 #[derive(Debug, Clone)]
 pub struct Supervisor<const M: usize> {
-    config: SupervisorConfig,
+    settings: SupervisorSettings,
     tension_min: SVector<f64, M>,
     tension_max: SVector<f64, M>,
     trip: Option<Trip>,
@@ -225,21 +275,28 @@ pub struct Supervisor<const M: usize> {
 impl<const M: usize> Supervisor<M> {
     /// A supervisor for the tension limits `[tension_min, tension_max]`.
     pub fn new(
-        config: SupervisorConfig,
+        settings: SupervisorSettings,
         tension_min: SVector<f64, M>,
         tension_max: SVector<f64, M>,
     ) -> Result<Self> {
-        non_negative("supervisor.tension_margin", config.tension_margin)?;
-        non_negative("supervisor.slack_threshold", config.slack_threshold)?;
-        positive("supervisor.fk_residual_limit", config.fk_residual_limit)?;
-        positive("supervisor.encoder_jump_tolerance", config.encoder_jump_tolerance)?;
-        non_negative("supervisor.command_tolerance", config.command_tolerance)?;
+        non_negative("supervisor.tension_margin", settings.tension_margin)?;
+        non_negative("supervisor.slack_threshold", settings.slack_threshold)?;
+        positive("supervisor.fk_residual_limit", settings.fk_residual_limit)?;
+        positive("supervisor.encoder_jump_tolerance", settings.encoder_jump_tolerance)?;
+        non_negative("supervisor.command_tolerance", settings.command_tolerance)?;
+        if settings.stuck_samples == Some(0) {
+            return Err(HwError::InvalidSetting {
+                field: "supervisor.stuck_samples",
+                value: 0.0,
+                reason: "must be at least 1 (None never calls a pin stuck)",
+            });
+        }
         for i in 0..M {
             if !(tension_min[i].is_finite()
                 && tension_max[i].is_finite()
                 && tension_min[i] < tension_max[i])
             {
-                return Err(HwError::InvalidConfig {
+                return Err(HwError::InvalidSetting {
                     field: "supervisor.tension_limits",
                     value: tension_max[i],
                     reason: "need finite tension_min < tension_max",
@@ -247,7 +304,7 @@ impl<const M: usize> Supervisor<M> {
             }
         }
         Ok(Supervisor {
-            config,
+            settings,
             tension_min,
             tension_max,
             trip: None,
@@ -263,8 +320,8 @@ impl<const M: usize> Supervisor<M> {
     }
 
     /// The thresholds.
-    pub fn config(&self) -> &SupervisorConfig {
-        &self.config
+    pub fn settings(&self) -> &SupervisorSettings {
+        &self.settings
     }
 
     /// The trip, if tripped.
@@ -332,7 +389,7 @@ impl<const M: usize> Supervisor<M> {
         if let Some((q, v)) = self.last_feedback {
             for i in 0..M {
                 let jump = (drives.position[i] - q[i]) - 0.5 * (drives.velocity[i] + v[i]) * period;
-                if jump.is_nan() || jump.abs() > self.config.encoder_jump_tolerance {
+                if jump.is_nan() || jump.abs() > self.settings.encoder_jump_tolerance {
                     return self.trip_now(time, TripReason::EncoderJump { axis: i, jump });
                 }
             }
@@ -347,20 +404,20 @@ impl<const M: usize> Supervisor<M> {
                     self.repeats[i] = 0;
                 }
                 self.last_values[i] = tensions.tensions[i];
-                if self.config.stuck_samples > 0 && self.repeats[i] >= self.config.stuck_samples {
+                if self.settings.stuck_samples.is_some_and(|n| self.repeats[i] >= n) {
                     return self.trip_now(time, TripReason::TensionSensorStuck { cable: i });
                 }
             }
         }
         for i in 0..M {
             let t = tensions.tensions[i];
-            if t < self.config.slack_threshold {
+            if t < self.settings.slack_threshold {
                 return self.trip_now(time, TripReason::SlackCable { cable: i, tension: t });
             }
         }
         for i in 0..M {
             let t = tensions.tensions[i];
-            let m = self.config.tension_margin;
+            let m = self.settings.tension_margin;
             if t < self.tension_min[i] - m || t > self.tension_max[i] + m {
                 return self.trip_now(time, TripReason::TensionOutOfRange { cable: i, tension: t });
             }
@@ -376,7 +433,7 @@ impl<const M: usize> Supervisor<M> {
         }
         if !estimate.converged()
             || estimate.residual.is_nan()
-            || estimate.residual > self.config.fk_residual_limit
+            || estimate.residual > self.settings.fk_residual_limit
         {
             return self.trip_now(
                 time,
@@ -410,13 +467,13 @@ impl<const M: usize> Supervisor<M> {
             self.trip_now(time, TripReason::NonFinite { signal: Signal::PredictedTwist, index });
             return None;
         }
-        let tol = self.config.command_tolerance;
+        let tol = self.settings.command_tolerance;
         let outside = (0..M).find(|&i| {
             tensions[i] < self.tension_min[i] - tol || tensions[i] > self.tension_max[i] + tol
         });
         if let Some(cable) = outside {
             self.clamped_commands += 1;
-            if self.config.trip_on_command_clamp {
+            if self.settings.trip_on_command_clamp {
                 self.trip_now(
                     time,
                     TripReason::CommandOutOfLimits { cable, tension: tensions[cable] },
@@ -443,7 +500,7 @@ impl<const M: usize> Supervisor<M> {
     /// running.
     pub fn controller_failed(&mut self, time: f64) -> bool {
         self.errors_in_row += 1;
-        if self.errors_in_row >= self.config.max_consecutive_controller_errors {
+        if self.errors_in_row >= self.settings.max_consecutive_controller_errors {
             let consecutive = self.errors_in_row;
             return self.trip_now(time, TripReason::ControllerFailed { consecutive });
         }
@@ -458,7 +515,7 @@ impl<const M: usize> Supervisor<M> {
         }
         self.missed_total += 1;
         self.missed_in_row += 1;
-        if self.missed_in_row >= self.config.max_consecutive_missed_deadlines {
+        if self.missed_in_row >= self.settings.max_consecutive_missed_deadlines {
             let consecutive = self.missed_in_row;
             return self.trip_now(time, TripReason::MissedDeadlines { consecutive });
         }
@@ -486,7 +543,7 @@ mod tests {
 
     fn sup() -> Supervisor<2> {
         Supervisor::new(
-            SupervisorConfig::default(),
+            SupervisorSettings::default(),
             SVector::from([100.0, 100.0]),
             SVector::from([400.0, 400.0]),
         )

@@ -16,9 +16,9 @@
 //! contribution is also bounded by the speed limit. The output is always finite and within
 //! the speed limit: a non-finite error or feedforward contributes zero.
 //!
-//! # Tuning (HRPCable, simulated plant of this crate)
+//! # Tuning (HRPCable, simulated plant of `cdpr-sim`)
 //!
-//! Measured with `cargo run --release -p cdpr-hw --example tension_tuning`: a +30 N step
+//! Measured with `cargo run --release -p cdpr-sim --example tension_tuning`: a +30 N step
 //! (largest cable) in the null space of `W`, so that the platform stays put and only the
 //! internal force changes, noise-free load pins, 1 ms actuation delay, 2 ms motor
 //! velocity lag, at the start pose (0, 0, 1) m and at (1.5, 0, 0.9) m, where the
@@ -61,8 +61,14 @@ use crate::error::{Result, non_negative, positive};
 pub const TUNED_SETTLING_TIME: f64 = 0.065;
 
 /// Gains, rate and limits of the tension loop.
+///
+/// ```
+/// let fast = cdpr_hw::TensionLoopSettings::default().proportional(0.12).integral(0.0);
+/// assert_eq!((fast.proportional, fast.rate), (0.12, 1000.0));
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TensionLoopConfig {
+#[non_exhaustive]
+pub struct TensionLoopSettings {
     /// Proportional gain P ((rad/s)/N at the motor).
     pub proportional: f64,
     /// Integral gain I ((rad/s)/(N s) at the motor).
@@ -75,17 +81,45 @@ pub struct TensionLoopConfig {
     pub feedforward: bool,
 }
 
-impl Default for TensionLoopConfig {
+impl Default for TensionLoopSettings {
     /// The tuned gains P = 0.08 (rad/s)/N, I = 3 (rad/s)/(N s) (module docs), 1 kHz, the
     /// winch's speed limit, feedforward on.
     fn default() -> Self {
-        TensionLoopConfig {
+        TensionLoopSettings {
             proportional: 0.08,
             integral: 3.0,
             rate: 1000.0,
             speed_limit: None,
             feedforward: true,
         }
+    }
+}
+
+impl TensionLoopSettings {
+    /// Sets the proportional gain P ((rad/s)/N).
+    pub fn proportional(mut self, gain: f64) -> Self {
+        self.proportional = gain;
+        self
+    }
+    /// Sets the integral gain I ((rad/s)/(N s)).
+    pub fn integral(mut self, gain: f64) -> Self {
+        self.integral = gain;
+        self
+    }
+    /// Sets the loop rate (Hz), which is the runner's tick rate.
+    pub fn rate(mut self, hz: f64) -> Self {
+        self.rate = hz;
+        self
+    }
+    /// Sets the motor speed limit (rad/s); `None` takes the winch's.
+    pub fn speed_limit(mut self, limit: Option<f64>) -> Self {
+        self.speed_limit = limit;
+        self
+    }
+    /// Switches the feedforward `(N_g / r_d) W^T t_MPC` on or off.
+    pub fn feedforward(mut self, on: bool) -> Self {
+        self.feedforward = on;
+        self
     }
 }
 
@@ -104,7 +138,7 @@ pub struct TensionLoop<const N: usize, const M: usize> {
 impl<const N: usize, const M: usize> TensionLoop<N, M> {
     /// A loop for cables wound on `winch`. Fails naming the gain, rate or limit that is
     /// not finite and positive (gains may be zero).
-    pub fn new(config: &TensionLoopConfig, winch: &Winch) -> Result<Self> {
+    pub fn new(config: &TensionLoopSettings, winch: &Winch) -> Result<Self> {
         let proportional = non_negative("tension_loop.proportional", config.proportional)?;
         let integral_gain = non_negative("tension_loop.integral", config.integral)?;
         let rate = positive("tension_loop.rate", config.rate)?;
@@ -199,12 +233,8 @@ mod tests {
 
     #[test]
     fn pi_law_matches_hand_computation() {
-        let cfg = TensionLoopConfig {
-            proportional: 0.04,
-            integral: 0.75,
-            feedforward: false,
-            ..Default::default()
-        };
+        let cfg =
+            TensionLoopSettings::default().proportional(0.04).integral(0.75).feedforward(false);
         let mut l = TensionLoop::<1, 2>::new(&cfg, &winch()).unwrap();
         let w = SMatrix::<f64, 1, 2>::new(1.0, -1.0);
         let tau_d = SVector::<f64, 2>::new(150.0, 100.0);
@@ -220,7 +250,7 @@ mod tests {
 
     #[test]
     fn feedforward_is_inverse_differential_kinematics() {
-        let mut l = TensionLoop::<1, 2>::new(&TensionLoopConfig::default(), &winch()).unwrap();
+        let mut l = TensionLoop::<1, 2>::new(&TensionLoopSettings::default(), &winch()).unwrap();
         // One translational DOF, cable 1 pulls +x (u = +1), cable 2 pulls -x.
         let w = SMatrix::<f64, 1, 2>::new(1.0, -1.0);
         let t = SVector::<f64, 1>::new(0.1); // moving +x at 0.1 m/s
@@ -234,7 +264,7 @@ mod tests {
 
     #[test]
     fn anti_windup_and_saturation_and_non_finite_inputs() {
-        let mut l = TensionLoop::<1, 1>::new(&TensionLoopConfig::default(), &winch()).unwrap();
+        let mut l = TensionLoop::<1, 1>::new(&TensionLoopSettings::default(), &winch()).unwrap();
         let w = SMatrix::<f64, 1, 1>::new(1.0);
         let z = SVector::<f64, 1>::zeros();
         // A huge error saturates at once; the integrator must not keep growing.
@@ -266,10 +296,10 @@ mod tests {
 
     #[test]
     fn rejects_bad_configuration() {
-        let bad = TensionLoopConfig { rate: 0.0, ..Default::default() };
+        let bad = TensionLoopSettings::default().rate(0.0);
         let e = TensionLoop::<1, 1>::new(&bad, &winch()).unwrap_err();
         assert!(e.to_string().contains("tension_loop.rate"), "{e}");
-        let bad = TensionLoopConfig { proportional: f64::NAN, ..Default::default() };
+        let bad = TensionLoopSettings::default().proportional(f64::NAN);
         assert!(TensionLoop::<1, 1>::new(&bad, &winch()).is_err());
     }
 }

@@ -3,7 +3,7 @@
 //! supervisor, all at the default settings.
 //!
 //! ```text
-//! cargo run --release -p cdpr-hw --example closed_loop_timing
+//! cargo run --release -p cdpr-sim --example closed_loop_timing
 //! ```
 //!
 //! Prints the median wall time over several runs without a log, with the in-memory
@@ -14,7 +14,7 @@ use std::time::Instant;
 use cdpr_kinematics::trajectory::Path;
 use cdpr_model::{MotionPattern, presets};
 use cdpr_mpc::Mpc;
-use cdpr_sim::{PlantConfig, SimPlant, Simulation, Timing, simulate};
+use cdpr_sim::{PlantSettings, SimPlant, SimulationSettings, Timing, simulate};
 use nalgebra::SVector;
 
 fn pose(x: f64, z: f64) -> SVector<f64, 6> {
@@ -43,17 +43,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = presets::hrpcable();
     let duration = 38.0;
     let runs = 5;
-    let log = std::env::temp_dir().join("cdpr_hw_closed_loop_timing.csv");
+    let log = std::env::temp_dir().join("cdpr_sim_closed_loop_timing.csv");
 
     let mut variants: Vec<(&str, Vec<f64>)> =
         vec![("no log", vec![]), ("records in memory", vec![]), ("CSV log, 1 kHz", vec![])];
     let mut last = None;
     for _ in 0..runs {
         for (k, (_, times)) in variants.iter_mut().enumerate() {
-            let mut scenario =
-                Simulation::new(PlantConfig::new(model.clone(), pose(0.0, 1.0)), duration);
-            scenario.timing = Timing::Wall;
-            scenario.keep_records = k == 1;
+            let mut scenario = SimulationSettings::new(
+                PlantSettings::new(model.clone(), pose(0.0, 1.0)),
+                duration,
+            )
+            .timing(Timing::Wall)
+            .keep_records(k == 1);
             scenario.log_path = (k == 2).then(|| log.clone());
             let mut mpc = Mpc::hrpcable()?;
             let summary = simulate(&scenario, &path, &mut mpc)?;
@@ -86,7 +88,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The plant alone, in the same process: 380k steps at hover.
     let mut times = Vec::new();
     for _ in 0..runs {
-        let mut plant = SimPlant::<6, 8>::new(&PlantConfig::new(model.clone(), pose(0.0, 1.0)))?;
+        let mut plant = SimPlant::<6, 8>::new(&PlantSettings::new(model.clone(), pose(0.0, 1.0)))?;
         let t0 = Instant::now();
         plant.advance(duration);
         times.push(t0.elapsed().as_secs_f64());

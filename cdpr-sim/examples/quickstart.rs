@@ -1,13 +1,13 @@
 //! The README's example: a scenario with the MPC, a payload step and a controller stall.
 //!
 //! ```text
-//! cargo run --release -p cdpr-hw --example quickstart
+//! cargo run --release -p cdpr-sim --example quickstart
 //! ```
 
 use cdpr_kinematics::trajectory::Path;
 use cdpr_model::{MotionPattern, presets};
 use cdpr_mpc::Mpc;
-use cdpr_sim::{Fault, Payload, PlantConfig, PlantEvent, Simulation, simulate};
+use cdpr_sim::{Fault, Payload, PlantEvent, PlantSettings, SimulationSettings, simulate};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -18,19 +18,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .dwell(1.0)
         .build()?;
 
-    let mut plant = PlantConfig::new(presets::hrpcable(), p(0.0, 1.0));
-    plant.seed = 42;
-    // 11.5 kg added to the plant only (the MPC keeps the nominal model) at t = 2 s.
-    plant.events.push(PlantEvent::Payload(Payload {
-        time: 2.0,
-        mass: 11.5,
-        com: Vector3::zeros(),
-        inertia: Matrix3::identity() * 0.5,
-    }));
-    plant.faults.push(Fault::ControllerStall { time: 4.5, duration: 0.1 });
+    let plant = PlantSettings::new(presets::hrpcable(), p(0.0, 1.0))
+        .seed(42)
+        // 11.5 kg added to the plant only (the MPC keeps the nominal model) at t = 2 s.
+        .event(PlantEvent::Payload(Payload {
+            time: 2.0,
+            mass: 11.5,
+            com: Vector3::zeros(),
+            inertia: Matrix3::identity() * 0.5,
+        }))
+        .fault(Fault::ControllerStall { time: 4.5, duration: 0.1 });
 
-    let mut scenario = Simulation::new(plant, 5.0);
-    scenario.log_path = Some("target/cdpr-hw-example.csv".into());
+    let scenario = SimulationSettings::new(plant, 5.0).log_path("target/cdpr-sim-example.csv");
 
     let mut mpc = Mpc::hrpcable()?;
     let summary = simulate(&scenario, &path, &mut mpc)?;

@@ -4,16 +4,17 @@
 //! settling time and the overshoot of the true tensions.
 //!
 //! ```text
-//! cargo run --release -p cdpr-hw --example tension_tuning
+//! cargo run --release -p cdpr-sim --example tension_tuning
 //! ```
 
-use cdpr_hw::TensionLoopConfig;
+use cdpr_hw::TensionLoopSettings;
 use cdpr_kinematics::control::{
     ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus,
 };
+use cdpr_kinematics::equilibrium::null_space_step;
 use cdpr_kinematics::trajectory::{Reference, TrajectorySample};
 use cdpr_model::{Robot, presets};
-use cdpr_sim::{PlantConfig, Simulation, Timing, equilibrium_tensions, simulate};
+use cdpr_sim::{PlantSettings, SimulationSettings, Timing, resting_tensions, simulate};
 use nalgebra::SVector;
 
 struct Hover(SVector<f64, 6>);
@@ -77,13 +78,12 @@ fn step_response(
 ) -> Result<(f64, f64, f64), Box<dyn std::error::Error>> {
     let model = presets::hrpcable();
     let robot = Robot::<6, 8>::new(model.clone())?;
-    let before = equilibrium_tensions(&robot, &start, &SVector::zeros())?;
-    let after = cdpr_sim::plant::null_space_step(&robot, &start, &before, 30.0)?;
+    let before = resting_tensions(&robot, &start)?;
+    let after = null_space_step(&robot, &start, &before, 30.0)?.ok_or("no null space here")?;
     let at = 0.1;
-    let mut scenario = Simulation::new(PlantConfig::new(model, start).noise_free(), 0.6);
-    scenario.timing = Timing::Deterministic;
-    scenario.runner.tension_loop =
-        TensionLoopConfig { proportional: p, integral: i, ..Default::default() };
+    let mut scenario = SimulationSettings::new(PlantSettings::new(model, start).noise_free(), 0.6)
+        .timing(Timing::Deterministic);
+    scenario.runner.tension_loop = TensionLoopSettings::default().proportional(p).integral(i);
     let mut controller = Step { before, after, at };
     let s = simulate(&scenario, &Hover(start), &mut controller)?;
     let delta = (after - before).amax();

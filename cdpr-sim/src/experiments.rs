@@ -12,9 +12,9 @@ use std::path::PathBuf;
 
 use cdpr_hw::RunSummary;
 
-use crate::plant::{Fault, Payload, PlantConfig, PlantEvent};
+use crate::plant::{Fault, Payload, PlantEvent, PlantSettings};
 use crate::scenario::Scenario;
-use crate::simulate::{Simulation, simulate};
+use crate::simulate::{SimulationSettings, simulate};
 
 /// Which controller closes the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,9 +35,10 @@ impl ControllerKind {
     }
 }
 
-/// Options shared by every run.
-#[derive(Debug, Clone)]
-pub struct RunOptions {
+/// Settings shared by every run of an experiment.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct ExperimentSettings {
     /// MPC prediction horizon (the paper's 6 when `None`).
     pub hp: Option<usize>,
     /// MPC control horizon (the paper's 3 when `None`).
@@ -52,9 +53,43 @@ pub struct RunOptions {
     pub out_dir: Option<PathBuf>,
 }
 
-impl Default for RunOptions {
+impl Default for ExperimentSettings {
+    /// The paper's horizons and sampling time, seed 1, full runs, nothing written.
     fn default() -> Self {
-        RunOptions { hp: None, hc: None, dt: None, seed: 1, quick: false, out_dir: None }
+        ExperimentSettings { hp: None, hc: None, dt: None, seed: 1, quick: false, out_dir: None }
+    }
+}
+
+impl ExperimentSettings {
+    /// Sets the MPC prediction horizon (`None`: the paper's 6).
+    pub fn hp(mut self, hp: Option<usize>) -> Self {
+        self.hp = hp;
+        self
+    }
+    /// Sets the MPC control horizon (`None`: the paper's 3).
+    pub fn hc(mut self, hc: Option<usize>) -> Self {
+        self.hc = hc;
+        self
+    }
+    /// Sets the controller sampling time (s; `None`: 10 ms).
+    pub fn dt(mut self, dt: Option<f64>) -> Self {
+        self.dt = dt;
+        self
+    }
+    /// Sets the seed of the sensor noise.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// Whether to run the shorter versions (the scenario's `quick_end`).
+    pub fn quick(mut self, quick: bool) -> Self {
+        self.quick = quick;
+        self
+    }
+    /// Sets where the CSV logs and figures go (`None`: nothing is written).
+    pub fn out_dir(mut self, dir: Option<PathBuf>) -> Self {
+        self.out_dir = dir;
+        self
     }
 }
 
@@ -185,7 +220,7 @@ fn faults_of(scenario: &Scenario, m: usize) -> Result<Vec<Fault>, String> {
 /// MPC settings for any robot: the paper's weights, projected on the pattern's rows.
 fn mpc_settings<const N: usize, const M: usize>(
     pattern: MotionPattern,
-    options: &RunOptions,
+    options: &ExperimentSettings,
     scenario: &Scenario,
 ) -> MpcSettings<N, M> {
     let paper = MpcSettings::<6, M>::paper();
@@ -210,7 +245,7 @@ pub fn run_fixed<const N: usize, const M: usize>(
     model: &RobotModel,
     scenario: &Scenario,
     controller: ControllerKind,
-    options: &RunOptions,
+    options: &ExperimentSettings,
 ) -> Result<(RunReport, RunSummary<N, M>), String> {
     scenario.check()?;
     let mut model = model.clone();
@@ -220,8 +255,7 @@ pub fn run_fixed<const N: usize, const M: usize>(
     let path = build_path::<N>(pattern, scenario)?;
     let start = pose_vector::<N>(&scenario.start, "start")?;
 
-    let mut plant = PlantConfig::<N, M>::new(model.clone(), start);
-    plant.seed = options.seed;
+    let mut plant = PlantSettings::<N, M>::new(model.clone(), start).seed(options.seed);
     for p in &scenario.payloads {
         plant.events.push(PlantEvent::Payload(Payload {
             time: p.time,
@@ -231,8 +265,8 @@ pub fn run_fixed<const N: usize, const M: usize>(
         }));
     }
     plant.faults = faults_of(scenario, M)?;
-    let mut sim = Simulation::new(plant, scenario.run_duration(options.quick));
-    sim.nominal_model = Some(model.clone());
+    let mut sim = SimulationSettings::new(plant, scenario.run_duration(options.quick))
+        .nominal_model(model.clone());
     if let Some(dir) = &options.out_dir {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         sim.log_path = Some(dir.join(format!("{}_{}.csv", scenario.name, controller.name())));
@@ -300,7 +334,7 @@ pub fn report_of<const N: usize, const M: usize>(
 /// clamping, at the MPC's sampling time.
 pub fn baseline_controller<const N: usize, const M: usize>(
     robot: Robot<N, M>,
-    options: &RunOptions,
+    options: &ExperimentSettings,
 ) -> Result<ComputedTorque<N, M>, String> {
     let mut settings = ComputedTorqueSettings::<N, M>::default();
     if let Some(dt) = options.dt {

@@ -1,17 +1,18 @@
 //! The simulator of cable-driven parallel robots: a plant behind the hardware traits of
 //! `cdpr-hw` (rigid platform, elastic unilateral cables, velocity-controlled winches,
-//! noisy load pins, quantised encoders), events and fault injection, a replay backend for
-//! recorded logs, scenario files, and the experiments of Santos, Chemori and Gouttefarde
-//! (ICRA 2020) run with any controller of `cdpr-mpc`.
+//! noisy load pins, quantised encoders), events and fault injection, the ground truth
+//! that only a simulation has, a replay backend for recorded logs, scenario files, and
+//! the experiments of Santos, Chemori and Gouttefarde (ICRA 2020) run with any controller
+//! of `cdpr-mpc`.
 //!
 //! The real-time runner of `cdpr-hw` drives the simulated plant exactly as it drives real
-//! drives; [`simulate()`] runs a whole [`Simulation`] in one call:
+//! drives; [`simulate()`] runs a whole [`SimulationSettings`] in one call:
 //!
 //! ```
 //! use cdpr_hw::ConstantTensions;
 //! use cdpr_kinematics::trajectory::{Reference, TrajectorySample};
 //! use cdpr_model::{presets, Robot};
-//! use cdpr_sim::{PlantConfig, Simulation, equilibrium_tensions, simulate};
+//! use cdpr_sim::{PlantSettings, SimulationSettings, resting_tensions, simulate};
 //! use nalgebra::SVector;
 //!
 //! /// Hold one pose.
@@ -27,9 +28,9 @@
 //! let model = presets::hrpcable();
 //! let start = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
 //! let robot = Robot::<6, 8>::new(model.clone())?;
-//! let hold = equilibrium_tensions(&robot, &start, &SVector::zeros())?;
+//! let hold = resting_tensions(&robot, &start)?;
 //! let mut controller = ConstantTensions::new(hold, 0.01);
-//! let simulation = Simulation::new(PlantConfig::new(model, start), 0.2);
+//! let simulation = SimulationSettings::new(PlantSettings::new(model, start), 0.2);
 //! let summary = simulate(&simulation, &Hover(start), &mut controller)?;
 //! assert!(summary.trip.is_none());
 //! assert!(summary.tracking.unwrap().max_translation < 1e-3); // holds within 1 mm
@@ -38,10 +39,11 @@
 //! # }
 //! ```
 //!
-//! Modules: [`plant`] (the simulator, events, faults, integrator), [`replay`] (a recorded
-//! log as a backend), [`simulate`](mod@simulate) (a run in one call), [`scenario`] (the
-//! scenario files and the paper's experiments), [`experiments`] (a scenario run with a
-//! controller, and its report).
+//! Modules: [`plant`] (the simulator, events, faults, integrator), [`truth`] (the true
+//! state and the backends that know it), [`stall`] (injected controller stalls),
+//! [`replay`] (a recorded log as a backend), [`simulate`](mod@simulate) (a run in one
+//! call), [`scenario`] (the scenario files and the paper's experiments), [`experiments`]
+//! (a scenario run with a controller, and its report), [`rng`] (the seeded noise).
 #![forbid(unsafe_code)]
 
 pub mod error;
@@ -51,13 +53,17 @@ pub mod replay;
 pub mod rng;
 pub mod scenario;
 pub mod simulate;
+pub mod stall;
+pub mod truth;
 
-pub use error::{HwError, Result};
+pub use error::{LogError, Result, SimError};
 pub use plant::{
-    EncoderConfig, Fault, LoadPinConfig, MotorConfig, Payload, PlantConfig, PlantEvent, SimPlant,
-    equilibrium_tensions,
+    EncoderSettings, Fault, LoadPinSettings, MotorSettings, Payload, PlantEvent, PlantSettings,
+    SimPlant, resting_tensions,
 };
 pub use replay::{ReplayBackend, ReplayFrame};
 pub use rng::Rng;
 pub use scenario::Scenario;
-pub use simulate::{SimBackend, Simulation, Timing, sim_backend, simulate};
+pub use simulate::{SimBackend, SimulationSettings, Timing, run_with_truth, sim_backend, simulate};
+pub use stall::StallingController;
+pub use truth::{GroundTruth, TruthSource};

@@ -12,12 +12,12 @@
 //!   damping). The tension is `max(0, k_i (l_i - l0_i) + c_i (ldot_i - l0dot_i))` when
 //!   `l_i > l0_i` (taut), 0 when slack.
 //! - **Winches**: the drive's velocity loop is a first-order lag with time constant
-//!   [`MotorConfig::time_constant`], an acceleration limit and the speed limit; commands take
-//!   effect after [`PlantConfig::actuation_delay`] (one EtherCAT cycle by default). An axis
+//!   [`MotorSettings::time_constant`], an acceleration limit and the speed limit; commands take
+//!   effect after [`PlantSettings::actuation_delay`] (one EtherCAT cycle by default). An axis
 //!   that is not *operation enabled* brakes to rest at the acceleration limit.
 //! - **Load pins**: sampled at their own rate, true tension plus a per-pin bias plus seeded
 //!   Gaussian noise, held between samples.
-//! - **Encoders**: motor angle quantised to [`EncoderConfig::counts_per_revolution`]
+//! - **Encoders**: motor angle quantised to [`EncoderSettings::counts_per_revolution`]
 //!   (floor, as an incremental count), velocity rounded to its resolution.
 //!
 //! # Integrator
@@ -38,25 +38,28 @@
 //!
 //! # Start
 //!
-//! The platform starts at rest at [`PlantConfig::start_pose`] in static equilibrium: the
-//! tensions of [`PlantConfig::start_tensions`] (by default a tension distribution at the
+//! The platform starts at rest at [`PlantSettings::start_pose`] in static equilibrium: the
+//! tensions of [`PlantSettings::start_tensions`] (by default a tension distribution at the
 //! start pose) hold gravity, and each `l0_i` is set to `l_i / (1 + tau_i / EA)` so that
 //! the elastic cables carry exactly those tensions. Motor angles start at 0.
 
-use cdpr_kinematics::tension::{TdMethod, TensionDistribution};
-use cdpr_model::{Robot, RobotModel, solve_spd};
+use cdpr_hw::error::{non_negative, positive};
+use cdpr_hw::hardware::{
+    AxisState, Backend, DriveFault, DriveFeedback, TensionReading, TensionSensors, WinchDrives,
+    controlword_towards,
+};
+use cdpr_kinematics::equilibrium::equilibrium_tensions;
+use cdpr_model::{Robot, RobotModel};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use crate::error::{HwError, Result, non_negative, positive};
+use crate::error::{HwError, Result, SimError};
 use crate::rng::Rng;
-use cdpr_hw::hardware::{
-    AxisState, Backend, DriveFault, DriveFeedback, GroundTruth, TensionReading, TensionSensors,
-    WinchDrives, controlword_towards,
-};
+use crate::truth::{GroundTruth, TruthSource};
 
 /// The winch drives' velocity loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MotorConfig {
+#[non_exhaustive]
+pub struct MotorSettings {
     /// Time constant of the velocity loop's first-order lag (s).
     pub time_constant: f64,
     /// Acceleration limit at the motor (rad/s^2).
@@ -65,17 +68,36 @@ pub struct MotorConfig {
     pub speed_limit: Option<f64>,
 }
 
-impl Default for MotorConfig {
+impl Default for MotorSettings {
     /// 2 ms lag (a servo velocity loop of ~80 Hz bandwidth), 2e4 rad/s^2 (an AM8061-class
     /// motor with the drum's inertia), the winch's speed limit.
     fn default() -> Self {
-        MotorConfig { time_constant: 2e-3, acceleration_limit: 2e4, speed_limit: None }
+        MotorSettings { time_constant: 2e-3, acceleration_limit: 2e4, speed_limit: None }
+    }
+}
+
+impl MotorSettings {
+    /// Sets the time constant of the velocity loop's lag (s).
+    pub fn time_constant(mut self, seconds: f64) -> Self {
+        self.time_constant = seconds;
+        self
+    }
+    /// Sets the acceleration limit at the motor (rad/s^2).
+    pub fn acceleration_limit(mut self, limit: f64) -> Self {
+        self.acceleration_limit = limit;
+        self
+    }
+    /// Sets the speed limit at the motor (rad/s); `None` takes the winch's.
+    pub fn speed_limit(mut self, limit: Option<f64>) -> Self {
+        self.speed_limit = limit;
+        self
     }
 }
 
 /// The load pins.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoadPinConfig<const M: usize> {
+#[non_exhaustive]
+pub struct LoadPinSettings<const M: usize> {
     /// Sample rate (Hz).
     pub rate: f64,
     /// Standard deviation of the Gaussian noise (N).
@@ -84,26 +106,58 @@ pub struct LoadPinConfig<const M: usize> {
     pub bias: SVector<f64, M>,
 }
 
-impl<const M: usize> Default for LoadPinConfig<M> {
+impl<const M: usize> Default for LoadPinSettings<M> {
     /// 1 kHz, 1 N noise (DESIGN section 7), no bias.
     fn default() -> Self {
-        LoadPinConfig { rate: 1000.0, noise_std: 1.0, bias: SVector::zeros() }
+        LoadPinSettings { rate: 1000.0, noise_std: 1.0, bias: SVector::zeros() }
+    }
+}
+
+impl<const M: usize> LoadPinSettings<M> {
+    /// Sets the sample rate (Hz).
+    pub fn rate(mut self, hz: f64) -> Self {
+        self.rate = hz;
+        self
+    }
+    /// Sets the standard deviation of the noise (N).
+    pub fn noise_std(mut self, std: f64) -> Self {
+        self.noise_std = std;
+        self
+    }
+    /// Sets the constant bias of each pin (N).
+    pub fn bias(mut self, bias: SVector<f64, M>) -> Self {
+        self.bias = bias;
+        self
     }
 }
 
 /// The motor encoders.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EncoderConfig {
+#[non_exhaustive]
+pub struct EncoderSettings {
     /// Counts per motor revolution.
     pub counts_per_revolution: f64,
-    /// Resolution of the reported velocity (rad/s); 0 reports it exactly.
-    pub velocity_resolution: f64,
+    /// Resolution of the reported velocity (rad/s); `None` reports it exactly.
+    pub velocity_resolution: Option<f64>,
 }
 
-impl Default for EncoderConfig {
+impl Default for EncoderSettings {
     /// 2^18 counts per revolution (an 18-bit single-turn servo encoder), 1e-3 rad/s.
     fn default() -> Self {
-        EncoderConfig { counts_per_revolution: 262_144.0, velocity_resolution: 1e-3 }
+        EncoderSettings { counts_per_revolution: 262_144.0, velocity_resolution: Some(1e-3) }
+    }
+}
+
+impl EncoderSettings {
+    /// Sets the counts per motor revolution.
+    pub fn counts_per_revolution(mut self, counts: f64) -> Self {
+        self.counts_per_revolution = counts;
+        self
+    }
+    /// Sets the resolution of the reported velocity (rad/s); `None` reports it exactly.
+    pub fn velocity_resolution(mut self, resolution: Option<f64>) -> Self {
+        self.velocity_resolution = resolution;
+        self
     }
 }
 
@@ -185,7 +239,9 @@ pub enum Fault {
         code: u16,
     },
     /// The outer controller produces no result during `[time, time + duration)`: every
-    /// sampling instant in it is a missed deadline. Handled by the runner.
+    /// sampling instant in it is a missed deadline. Not a fault of the plant, which ignores
+    /// it: [`simulate`](crate::simulate()) wraps the controller in a
+    /// [`StallingController`](crate::StallingController) built from the fault list.
     ControllerStall {
         /// When (s).
         time: f64,
@@ -195,8 +251,21 @@ pub enum Fault {
 }
 
 /// Everything that defines a simulated plant.
+///
+/// ```
+/// use cdpr_sim::{Fault, MotorSettings, PlantSettings};
+/// use nalgebra::SVector;
+///
+/// let start = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+/// let plant = PlantSettings::<6, 8>::new(cdpr_model::presets::hrpcable(), start)
+///     .seed(42)
+///     .motor(MotorSettings::default().time_constant(1e-3))
+///     .fault(Fault::LoadPinLost { cable: 2, time: 1.5 });
+/// assert_eq!((plant.seed, plant.faults.len()), (42, 1));
+/// ```
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlantConfig<const N: usize, const M: usize> {
+#[non_exhaustive]
+pub struct PlantSettings<const N: usize, const M: usize> {
     /// The plant's own robot model (the truth; the controller may use another).
     pub model: RobotModel,
     /// Integration step (s), default 1e-4.
@@ -204,14 +273,14 @@ pub struct PlantConfig<const N: usize, const M: usize> {
     /// Start pose, at rest.
     pub start_pose: SVector<f64, N>,
     /// Start tensions (must balance gravity at the start pose); `None` computes a tension
-    /// distribution ([`equilibrium_tensions`]).
+    /// distribution ([`resting_tensions`]).
     pub start_tensions: Option<SVector<f64, M>>,
     /// The drives' velocity loops.
-    pub motor: MotorConfig,
+    pub motor: MotorSettings,
     /// The load pins.
-    pub load_pins: LoadPinConfig<M>,
+    pub load_pins: LoadPinSettings<M>,
     /// The encoders.
-    pub encoder: EncoderConfig,
+    pub encoder: EncoderSettings,
     /// Delay between a velocity command and its effect (s), default 1e-3.
     pub actuation_delay: f64,
     /// Payloads and external wrenches.
@@ -222,18 +291,18 @@ pub struct PlantConfig<const N: usize, const M: usize> {
     pub seed: u64,
 }
 
-impl<const N: usize, const M: usize> PlantConfig<N, M> {
+impl<const N: usize, const M: usize> PlantSettings<N, M> {
     /// Defaults for `model` starting at `start_pose`: 0.1 ms step, 1 ms actuation delay,
     /// the default motor, load pins and encoders, no events or faults, seed 1.
     pub fn new(model: RobotModel, start_pose: SVector<f64, N>) -> Self {
-        PlantConfig {
+        PlantSettings {
             model,
             step: 1e-4,
             start_pose,
             start_tensions: None,
-            motor: MotorConfig::default(),
-            load_pins: LoadPinConfig::default(),
-            encoder: EncoderConfig::default(),
+            motor: MotorSettings::default(),
+            load_pins: LoadPinSettings::default(),
+            encoder: EncoderSettings::default(),
             actuation_delay: 1e-3,
             events: Vec::new(),
             faults: Vec::new(),
@@ -247,53 +316,65 @@ impl<const N: usize, const M: usize> PlantConfig<N, M> {
         self.load_pins.bias = SVector::zeros();
         self
     }
+    /// Sets the integration step (s).
+    pub fn step(mut self, step: f64) -> Self {
+        self.step = step;
+        self
+    }
+    /// Sets the start tensions (they must balance gravity at the start pose).
+    pub fn start_tensions(mut self, tensions: SVector<f64, M>) -> Self {
+        self.start_tensions = Some(tensions);
+        self
+    }
+    /// Sets the drives' velocity loops.
+    pub fn motor(mut self, motor: MotorSettings) -> Self {
+        self.motor = motor;
+        self
+    }
+    /// Sets the load pins.
+    pub fn load_pins(mut self, load_pins: LoadPinSettings<M>) -> Self {
+        self.load_pins = load_pins;
+        self
+    }
+    /// Sets the encoders.
+    pub fn encoder(mut self, encoder: EncoderSettings) -> Self {
+        self.encoder = encoder;
+        self
+    }
+    /// Sets the delay between a velocity command and its effect (s).
+    pub fn actuation_delay(mut self, delay: f64) -> Self {
+        self.actuation_delay = delay;
+        self
+    }
+    /// Adds a payload or an external wrench.
+    pub fn event(mut self, event: PlantEvent<N>) -> Self {
+        self.events.push(event);
+        self
+    }
+    /// Adds a fault.
+    pub fn fault(mut self, fault: Fault) -> Self {
+        self.faults.push(fault);
+        self
+    }
+    /// Sets the seed of the load pins' noise.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
 }
 
-/// A tension distribution that holds `pose` against gravity and `external_wrench` within
-/// the robot's limits: `cdpr-kinematics`' QP method (the tensions closest to the middle
-/// of the limits with `W tau + w = 0`). Fails when no such tensions exist.
-pub fn equilibrium_tensions<const N: usize, const M: usize>(
+/// The tensions that hold `pose` against gravity at rest: the tension distribution of
+/// [`equilibrium_tensions`], or the error the plant reports when there are none.
+pub fn resting_tensions<const N: usize, const M: usize>(
     robot: &Robot<N, M>,
     pose: &SVector<f64, N>,
-    external_wrench: &SVector<f64, N>,
 ) -> Result<SVector<f64, M>> {
-    let infeasible = |reason: String| HwError::InfeasibleStart { reason };
-    let w = robot.wrench_matrix(pose);
-    let wrench = robot.gravity_wrench(pose) + external_wrench;
-    let mut td =
-        TensionDistribution::<N, M>::new(TdMethod::Qp).map_err(|e| infeasible(e.to_string()))?;
-    let r = td
-        .distribute(&wrench, &w, robot.tension_min(), robot.tension_max())
-        .map_err(|e| infeasible(e.to_string()))?;
+    let r =
+        equilibrium_tensions(robot, pose, &SVector::zeros()).map_err(SimError::StartTensions)?;
     if !r.feasible {
-        return Err(infeasible(format!(
-            "no tensions within the limits balance the wrench (tension distribution: {}, residual {:.3e})",
-            r.status.as_str(),
-            r.residual
-        )));
+        return Err(SimError::InfeasibleStart { status: r.status, residual: r.residual });
     }
     Ok(r.tensions)
-}
-
-/// `tensions` plus a step in the null space of `W` (same platform wrench): the difference
-/// of the closed-form distributions around `tau_m` and `tau_m + step`, scaled so that its
-/// largest component is `step` (N). For tension-loop step responses.
-pub fn null_space_step<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
-    pose: &SVector<f64, N>,
-    tensions: &SVector<f64, M>,
-    step: f64,
-) -> Result<SVector<f64, M>> {
-    let w = robot.wrench_matrix(pose);
-    let ones = SVector::<f64, M>::repeat(1.0);
-    let y = solve_spd(w * w.transpose(), &(w * ones))
-        .map_err(|e| HwError::InfeasibleStart { reason: format!("W W^T is singular: {e}") })?;
-    let direction = ones - w.transpose() * y;
-    let scale = direction.amax();
-    if scale.is_nan() || scale <= 1e-9 {
-        return Err(HwError::InfeasibleStart { reason: "W has no null space here".into() });
-    }
-    Ok(tensions + direction * (step / scale))
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -360,7 +441,7 @@ pub struct SimPlant<const N: usize, const M: usize> {
     reading: TensionReading<M>,
     rng: Rng,
     counts_per_radian: f64,
-    velocity_resolution: f64,
+    velocity_resolution: Option<f64>,
     glitch: [i64; M],
     // Events and faults, sorted by time.
     external_wrench: SVector<f64, N>,
@@ -373,7 +454,7 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
     /// Builds the plant at rest in static equilibrium at the start pose. Fails naming the
     /// configuration field at fault, or when the start pose cannot be held within the
     /// tension limits.
-    pub fn new(config: &PlantConfig<N, M>) -> Result<Self> {
+    pub fn new(config: &PlantSettings<N, M>) -> Result<Self> {
         let robot = Robot::<N, M>::new(config.model.clone())?;
         let step = positive("plant.step", config.step)?;
         let motor = &config.motor;
@@ -388,17 +469,21 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
         let pin_noise = non_negative("plant.load_pins.noise_std", config.load_pins.noise_std)?;
         for b in config.load_pins.bias.iter() {
             if !b.is_finite() {
-                return Err(HwError::InvalidConfig {
+                return Err(HwError::InvalidSetting {
                     field: "plant.load_pins.bias",
                     value: *b,
                     reason: "must be finite",
-                });
+                }
+                .into());
             }
         }
         let counts =
             positive("plant.encoder.counts_per_revolution", config.encoder.counts_per_revolution)?;
-        let velocity_resolution =
-            non_negative("plant.encoder.velocity_resolution", config.encoder.velocity_resolution)?;
+        let velocity_resolution = config
+            .encoder
+            .velocity_resolution
+            .map(|r| positive("plant.encoder.velocity_resolution", r))
+            .transpose()?;
         let actuation_delay = non_negative("plant.actuation_delay", config.actuation_delay)?;
         let axial_stiffness = positive(
             "model.cable_properties.axial_stiffness",
@@ -406,11 +491,12 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
         )?;
         for v in config.start_pose.iter() {
             if !v.is_finite() {
-                return Err(HwError::InvalidConfig {
+                return Err(HwError::InvalidSetting {
                     field: "plant.start_pose",
                     value: *v,
                     reason: "must be finite",
-                });
+                }
+                .into());
             }
         }
         let x0 = config.start_pose;
@@ -421,15 +507,16 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
                     || residual > 1e-6 * (1.0 + t.norm())
                     || t.iter().any(|v| v.is_nan() || *v <= 0.0)
                 {
-                    return Err(HwError::InvalidConfig {
+                    return Err(HwError::InvalidSetting {
                         field: "plant.start_tensions",
                         value: residual,
                         reason: "must be positive and balance gravity at the start pose (W tau + g = 0)",
-                    });
+                    }
+                    .into());
                 }
                 t
             }
-            None => equilibrium_tensions(&robot, &x0, &SVector::zeros())?,
+            None => resting_tensions(&robot, &x0)?,
         };
         let lengths = robot.lengths(&x0);
         let free_length_ref =
@@ -439,9 +526,7 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
         let mut body_mass_inverse = Vec::with_capacity(robots.len());
         for r in &robots {
             let inverse = r.mass_matrix(&SVector::zeros()).try_inverse().ok_or_else(|| {
-                HwError::Model(cdpr_model::ModelError::new(
-                    cdpr_model::ErrorKind::SingularMassMatrix,
-                ))
+                cdpr_model::ModelError::new(cdpr_model::ErrorKind::SingularMassMatrix)
             })?;
             body_mass_inverse.push(inverse);
         }
@@ -500,7 +585,7 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
     #[allow(clippy::type_complexity)]
     fn schedule(
         robot: &Robot<N, M>,
-        config: &PlantConfig<N, M>,
+        config: &PlantSettings<N, M>,
     ) -> Result<(Vec<Robot<N, M>>, Vec<(f64, Action<N>)>)> {
         let mut robots = vec![robot.clone()];
         let mut actions: Vec<(f64, Action<N>)> = Vec::new();
@@ -509,7 +594,7 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
             if i < M {
                 Ok(i)
             } else {
-                Err(HwError::InvalidConfig {
+                Err(HwError::InvalidSetting {
                     field,
                     value: i as f64,
                     reason: "index beyond the number of cables",
@@ -545,18 +630,20 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
             if let PlantEvent::ExternalWrench { start, end, wrench } = *e {
                 check_time("plant.events.external_wrench.start", start)?;
                 if end.is_nan() || end < start {
-                    return Err(HwError::InvalidConfig {
+                    return Err(HwError::InvalidSetting {
                         field: "plant.events.external_wrench.end",
                         value: end,
                         reason: "must not precede the start",
-                    });
+                    }
+                    .into());
                 }
                 if wrench.iter().any(|v| !v.is_finite()) {
-                    return Err(HwError::InvalidConfig {
+                    return Err(HwError::InvalidSetting {
                         field: "plant.events.external_wrench.wrench",
                         value: f64::NAN,
                         reason: "must be finite",
-                    });
+                    }
+                    .into());
                 }
                 actions.push((start, Action::Wrench(wrench)));
                 actions.push((end, Action::Wrench(-wrench)));
@@ -872,11 +959,9 @@ impl<const N: usize, const M: usize> WinchDrives<M> for SimPlant<N, M> {
             ((self.motor_angle[i] * self.counts_per_radian).floor() + self.glitch[i] as f64)
                 / self.counts_per_radian
         });
-        let velocity = if self.velocity_resolution > 0.0 {
-            self.motor_velocity
-                .map(|v| (v / self.velocity_resolution).round() * self.velocity_resolution)
-        } else {
-            self.motor_velocity
+        let velocity = match self.velocity_resolution {
+            Some(r) => self.motor_velocity.map(|v| (v / r).round() * r),
+            None => self.motor_velocity,
         };
         DriveFeedback { position, velocity, state: self.axis_state, error_code: self.error_code }
     }
@@ -898,7 +983,7 @@ impl<const N: usize, const M: usize> WinchDrives<M> for SimPlant<N, M> {
         self.queue_len += 1;
     }
 
-    fn enable(&mut self) -> Result<()> {
+    fn enable(&mut self) -> cdpr_hw::Result<()> {
         // A drive that comes up must not jump to a stale target.
         self.target = SVector::zeros();
         self.queue_len = 0;
@@ -953,7 +1038,9 @@ impl<const N: usize, const M: usize> Backend<N, M> for SimPlant<N, M> {
     fn advance_to(&mut self, time: f64) {
         self.advance(time);
     }
+}
 
+impl<const N: usize, const M: usize> TruthSource<N, M> for SimPlant<N, M> {
     fn ground_truth(&self) -> Option<GroundTruth<N, M>> {
         Some(GroundTruth { pose: self.pose, twist: self.twist, tensions: self.tensions })
     }

@@ -11,12 +11,12 @@ use nalgebra::SVector;
 
 use cdpr_model::MotionPattern;
 
-use crate::error::{HwError, Result};
+use crate::error::{HwError, LogError, Result, SimError};
+use crate::truth::{GroundTruth, TruthSource};
 use cdpr_hw::hardware::{
-    AxisState, Backend, DriveFault, DriveFeedback, GroundTruth, TensionReading, TensionSensors,
-    WinchDrives,
+    AxisState, Backend, DriveFault, DriveFeedback, TensionReading, TensionSensors, WinchDrives,
 };
-use cdpr_hw::log::{Record, csv_header};
+use cdpr_hw::log::Record;
 
 /// One recorded instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,20 +51,22 @@ impl<const N: usize, const M: usize> ReplayBackend<N, M> {
     /// From frames sorted by time (at least one).
     pub fn new(frames: Vec<ReplayFrame<N, M>>) -> Result<Self> {
         if frames.is_empty() {
-            return Err(HwError::InvalidConfig {
+            return Err(HwError::InvalidSetting {
                 field: "replay.frames",
                 value: 0.0,
                 reason: "need at least one frame",
-            });
+            }
+            .into());
         }
         if let Some(k) = (0..frames.len()).find(|&k| {
             !frames[k].time.is_finite() || (k > 0 && frames[k].time < frames[k - 1].time)
         }) {
-            return Err(HwError::InvalidConfig {
+            return Err(HwError::InvalidSetting {
                 field: "replay.frames.time",
                 value: frames[k].time,
                 reason: "times must be finite and non-decreasing",
-            });
+            }
+            .into());
         }
         let commands = Vec::with_capacity(frames.len() + 16);
         Ok(ReplayBackend { frames, cursor: 0, time: f64::NEG_INFINITY, commands, dropped: 0 })
@@ -90,29 +92,28 @@ impl<const N: usize, const M: usize> ReplayBackend<N, M> {
 
     /// From a CSV log of the runner for a robot of the given motion pattern.
     pub fn from_csv(path: &std::path::Path, pattern: MotionPattern) -> Result<Self> {
-        let text = std::fs::read_to_string(path)?;
-        Self::from_csv_str(&text, pattern, &path.display().to_string())
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| SimError::LogFile { path: name.clone(), source })?;
+        Self::from_csv_str(&text, pattern, &name)
     }
 
     /// From CSV text; `name` appears in errors.
     pub fn from_csv_str(text: &str, pattern: MotionPattern, name: &str) -> Result<Self> {
-        let parse_err =
-            |line: usize, reason: String| HwError::Parse { path: name.to_string(), line, reason };
+        let at =
+            |line: usize, reason: LogError| SimError::Log { path: name.to_string(), line, reason };
         let mut lines = text.lines();
         let header: Vec<&str> =
-            lines.next().ok_or_else(|| parse_err(1, "empty file".into()))?.split(',').collect();
-        let expected = csv_header(pattern, M);
+            lines.next().ok_or_else(|| at(1, LogError::Empty))?.split(',').collect();
         let col = |name: &str| -> Result<usize> {
             header.iter().position(|h| *h == name).ok_or_else(|| {
-                parse_err(1, format!("missing column `{name}` (expected a {pattern} log with {M} cables: {expected})"))
+                at(1, LogError::MissingColumn { column: name.to_string(), pattern, cables: M })
             })
         };
         let pose_names = cdpr_hw::log::pose_names(pattern);
         if pose_names.len() != N {
-            return Err(parse_err(
-                1,
-                format!("motion pattern {pattern} has {} coordinates, not {N}", pose_names.len()),
-            ));
+            let coordinates = pose_names.len();
+            return Err(at(1, LogError::Pattern { pattern, coordinates, dof: N }));
         }
         let time = col("time")?;
         let group = |prefix: &str| -> Result<[usize; M]> {
@@ -139,14 +140,13 @@ impl<const N: usize, const M: usize> ReplayBackend<N, M> {
             let fields: Vec<&str> = line.split(',').collect();
             let lineno = k + 2;
             if fields.len() != header.len() {
-                return Err(parse_err(
-                    lineno,
-                    format!("{} fields, header has {}", fields.len(), header.len()),
-                ));
+                let reason = LogError::FieldCount { found: fields.len(), expected: header.len() };
+                return Err(at(lineno, reason));
             }
             let num = |i: usize| -> Result<f64> {
                 fields[i].parse::<f64>().map_err(|_| {
-                    parse_err(lineno, format!("`{}` = `{}` is not a number", header[i], fields[i]))
+                    let column = header[i].to_string();
+                    at(lineno, LogError::NotANumber { column, text: fields[i].to_string() })
                 })
             };
             let vec = |idx: &[usize; M]| -> Result<SVector<f64, M>> {
@@ -210,7 +210,7 @@ impl<const N: usize, const M: usize> WinchDrives<M> for ReplayBackend<N, M> {
             self.dropped += 1;
         }
     }
-    fn enable(&mut self) -> Result<()> {
+    fn enable(&mut self) -> cdpr_hw::Result<()> {
         Ok(())
     }
     fn disable(&mut self) {}
@@ -243,7 +243,10 @@ impl<const N: usize, const M: usize> Backend<N, M> for ReplayBackend<N, M> {
             self.cursor += 1;
         }
     }
+}
 
+impl<const N: usize, const M: usize> TruthSource<N, M> for ReplayBackend<N, M> {
+    /// The recorded true pose and tensions, when the record has them.
     fn ground_truth(&self) -> Option<GroundTruth<N, M>> {
         let f = self.frame();
         f.true_pose.iter().all(|v| v.is_finite()).then(|| GroundTruth {

@@ -5,14 +5,17 @@ mod common;
 
 use cdpr_hw::tension::TUNED_SETTLING_TIME;
 use cdpr_hw::{
-    ConstantTensions, EstimatorConfig, ManualClock, PoseEstimator, RunMode, Runner, RunnerConfig,
+    ConstantTensions, EstimatorSettings, ManualClock, PoseEstimator, RunMode, RunSettings, Runner,
+    RunnerSettings,
 };
 use cdpr_kinematics::control::{ControlError, Controller, ControllerInput, ControllerOutput};
+use cdpr_kinematics::equilibrium::null_space_step;
 use cdpr_kinematics::trajectory::{Path, Reference};
 use cdpr_model::MotionPattern;
 use cdpr_mpc::Mpc;
-use cdpr_sim::plant::null_space_step;
-use cdpr_sim::{EncoderConfig, PlantConfig, ReplayBackend, SimPlant, Simulation, Timing, simulate};
+use cdpr_sim::{
+    EncoderSettings, PlantSettings, ReplayBackend, SimPlant, SimulationSettings, Timing, simulate,
+};
 use common::*;
 use nalgebra::SMatrix;
 
@@ -26,8 +29,8 @@ fn hover_with_equilibrium_tensions_stays() {
     // Noise-free: the plant starts in equilibrium, the tension loop sees zero error, and
     // the platform must not move.
     let mut c = ConstantTensions::new(hold_tensions(&x), 0.01);
-    let mut scenario = Simulation::new(PlantConfig::new(model(), x).noise_free(), 2.0);
-    scenario.timing = Timing::Deterministic;
+    let scenario = SimulationSettings::new(PlantSettings::new(model(), x).noise_free(), 2.0)
+        .timing(Timing::Deterministic);
     let s = simulate(&scenario, &Hover(x), &mut c).unwrap();
     assert!(s.trip.is_none(), "{:?}", s.trip);
     let t = s.tracking.unwrap();
@@ -39,8 +42,8 @@ fn hover_with_equilibrium_tensions_stays() {
     // geometric stiffness of the tensions (about sum tau_i / l_i = 480 N/m): it wanders by
     // a fraction of a millimetre, and nothing trips.
     let mut c = ConstantTensions::new(hold_tensions(&x), 0.01);
-    let s =
-        simulate(&Simulation::new(PlantConfig::new(model(), x), 2.0), &Hover(x), &mut c).unwrap();
+    let scenario = SimulationSettings::new(PlantSettings::new(model(), x), 2.0);
+    let s = simulate(&scenario, &Hover(x), &mut c).unwrap();
     assert!(s.trip.is_none(), "{:?}", s.trip);
     let t = s.tracking.unwrap();
     assert!(t.max_translation < 2e-3 && t.max_orientation < 0.5f64.to_radians(), "{t:?}");
@@ -64,13 +67,13 @@ fn settling_time(records: &[cdpr_hw::Record<6, 8>], before: &T, after: &T, at: f
 fn tension_step_settles_within_the_documented_time() {
     let x = start();
     let before = hold_tensions(&x);
-    let after = null_space_step(&robot(), &x, &before, 30.0).unwrap();
+    let after = null_space_step(&robot(), &x, &before, 30.0).unwrap().unwrap();
     // The step is internal force only: the platform wrench does not change.
     let w = robot().wrench_matrix(&x);
     assert!((w * (after - before)).norm() < 1e-9);
     assert!(((after - before).amax() - 30.0).abs() < 1e-9);
-    let mut scenario = Simulation::new(PlantConfig::new(model(), x).noise_free(), 0.5);
-    scenario.timing = Timing::Deterministic;
+    let mut scenario = SimulationSettings::new(PlantSettings::new(model(), x).noise_free(), 0.5)
+        .timing(Timing::Deterministic);
     let mut c = Step { before, after, at: 0.1 };
     let s = simulate(&scenario, &Hover(x), &mut c).unwrap();
     let ts = settling_time(&s.records, &before, &after, 0.1);
@@ -116,10 +119,8 @@ fn fk_estimation_error_under_encoder_quantisation_stays_within_its_bound() {
     let dl = per_rad * count;
     let quantise = |q: f64| (q / count).floor() * count;
     let home = start();
-    let mut est = PoseEstimator::new(
-        &robot,
-        &EstimatorConfig { elastic_compensation: false, ..Default::default() },
-    );
+    let mut est =
+        PoseEstimator::new(&robot, &EstimatorSettings::default().elastic_compensation(false));
     let q_home = T::from_fn(|i, _| 0.3 + 0.1 * i as f64); // arbitrary encoder offsets
     let q_home_read = q_home.map(quantise);
     est.calibrate(&robot, &home, &q_home_read, &T::zeros()).unwrap();
@@ -160,11 +161,11 @@ fn fk_estimation_error_under_encoder_quantisation_stays_within_its_bound() {
     );
 
     // End to end: the plant's coarse encoders, noise-free load pins, elastic compensation.
-    let mut cfg = PlantConfig::new(model(), home).noise_free();
-    cfg.encoder = EncoderConfig { counts_per_revolution: cpr, velocity_resolution: 0.0 };
+    let cfg = PlantSettings::new(model(), home)
+        .noise_free()
+        .encoder(EncoderSettings::default().counts_per_revolution(cpr).velocity_resolution(None));
     let mut c = ConstantTensions::new(hold_tensions(&home), 0.01);
-    let mut scenario = Simulation::new(cfg, 0.5);
-    scenario.timing = Timing::Deterministic;
+    let scenario = SimulationSettings::new(cfg, 0.5).timing(Timing::Deterministic);
     let s = simulate(&scenario, &Hover(home), &mut c).unwrap();
     let bound = quantisation_bound(&home, dl);
     for r in &s.records {
@@ -181,16 +182,15 @@ fn fk_estimation_error_under_encoder_quantisation_stays_within_its_bound() {
     }
 }
 
-fn fault_scenario(seed: u64, log: Option<std::path::PathBuf>) -> Simulation<6, 8> {
-    let mut cfg = PlantConfig::new(model(), start());
-    cfg.seed = seed;
-    cfg.events.push(cdpr_sim::PlantEvent::ExternalWrench {
-        start: 0.1,
-        end: 0.2,
-        wrench: X::new(0.0, 20.0, -30.0, 0.0, 0.0, 2.0),
-    });
-    let mut s = Simulation::new(cfg, 0.3);
-    s.timing = Timing::Deterministic;
+fn fault_scenario(seed: u64, log: Option<std::path::PathBuf>) -> SimulationSettings<6, 8> {
+    let cfg = PlantSettings::new(model(), start()).seed(seed).event(
+        cdpr_sim::PlantEvent::ExternalWrench {
+            start: 0.1,
+            end: 0.2,
+            wrench: X::new(0.0, 20.0, -30.0, 0.0, 0.0, 2.0),
+        },
+    );
+    let mut s = SimulationSettings::new(cfg, 0.3).timing(Timing::Deterministic);
     s.log_path = log;
     s
 }
@@ -221,11 +221,11 @@ fn replaying_a_log_reproduces_the_commands() {
     let original = simulate(&scenario, &Hover(start()), &mut mpc).unwrap();
     let mut replay = ReplayBackend::<6, 8>::from_csv(&path, MotionPattern::Spatial).unwrap();
     assert_eq!(replay.frames().len(), original.records.len());
-    let mut runner = Runner::new(robot(), RunnerConfig::default(), 0.01, 6, 0.3).unwrap();
+    let mut runner = Runner::new(robot(), RunnerSettings::default(), 0.01, 6).unwrap();
     let mut mpc = Mpc::hrpcable().unwrap();
     let mut clock = ManualClock::new();
     runner.start(&mut replay, &mut clock, &start()).unwrap();
-    runner.run(&mut replay, &mut mpc, &Hover(start()), &mut clock, 0.3, false);
+    runner.run(&mut replay, &mut mpc, &Hover(start()), &mut clock, 0.3, false, &mut ());
     let commands = replay.commands();
     assert_eq!(commands.len(), original.records.len());
     for (k, (time, cmd)) in commands.iter().enumerate() {
@@ -236,10 +236,10 @@ fn replaying_a_log_reproduces_the_commands() {
     let mut frames = replay.frames().to_vec();
     frames[100].measured_tensions[0] += 5.0;
     let mut tampered = ReplayBackend::new(frames).unwrap();
-    let mut runner = Runner::new(robot(), RunnerConfig::default(), 0.01, 6, 0.3).unwrap();
+    let mut runner = Runner::new(robot(), RunnerSettings::default(), 0.01, 6).unwrap();
     let mut mpc = Mpc::hrpcable().unwrap();
     runner.start(&mut tampered, &mut clock, &start()).unwrap();
-    runner.run(&mut tampered, &mut mpc, &Hover(start()), &mut clock, 0.3, false);
+    runner.run(&mut tampered, &mut mpc, &Hover(start()), &mut clock, 0.3, false, &mut ());
     assert_eq!(tampered.commands()[99].1, original.records[99].motor_commands);
     assert_ne!(tampered.commands()[100].1, original.records[100].motor_commands);
     let _ = std::fs::remove_file(path);
@@ -276,9 +276,9 @@ impl Controller<6, 8> for Slow {
 }
 
 fn realtime_run(latency: f64, cost: f64) -> cdpr_hw::RunSummary<6, 8> {
-    let mut plant = SimPlant::<6, 8>::new(&PlantConfig::new(model(), start())).unwrap();
-    let config = RunnerConfig { mode: RunMode::RealTime, ..Default::default() };
-    let mut runner = Runner::new(robot(), config, 0.01, 1, 0.2).unwrap();
+    let mut plant = SimPlant::<6, 8>::new(&PlantSettings::new(model(), start())).unwrap();
+    let settings = RunnerSettings::default().mode(RunMode::RealTime);
+    let mut runner = Runner::new(robot(), settings, 0.01, 1).unwrap();
     let mut clock = ManualClock::new();
     clock.advance(5.0); // an arbitrary origin
     clock.set_wake_latency(latency);
@@ -287,9 +287,9 @@ fn realtime_run(latency: f64, cost: f64) -> cdpr_hw::RunSummary<6, 8> {
         clock: clock.clone(),
         cost,
     };
-    runner.start(&mut plant, &mut clock, &start()).unwrap();
-    runner.run(&mut plant, &mut c, &Hover(start()), &mut clock, 0.2, false);
-    runner.finish("slow", 0.0).unwrap()
+    let run = RunSettings::new(0.2);
+    cdpr_hw::run(&mut runner, &mut plant, &mut c, &Hover(start()), &mut clock, &start(), &run)
+        .unwrap()
 }
 
 #[test]
@@ -334,8 +334,8 @@ fn pick_path() -> Path<6> {
 fn mpc_in_the_loop_tracks_a_move_within_the_papers_bound() {
     let path = pick_path();
     let mut mpc = Mpc::hrpcable().unwrap();
-    let mut scenario = Simulation::new(PlantConfig::new(model(), start()), path.duration());
-    scenario.timing = Timing::Deterministic;
+    let scenario = SimulationSettings::new(PlantSettings::new(model(), start()), path.duration())
+        .timing(Timing::Deterministic);
     let s = simulate(&scenario, &path, &mut mpc).unwrap();
     assert!(s.trip.is_none(), "{:?}", s.trip);
     let t = s.tracking.unwrap();
@@ -358,12 +358,12 @@ fn mpc_in_the_loop_tracks_a_move_within_the_papers_bound() {
 
 #[test]
 fn runner_rejects_a_controller_period_that_is_not_a_whole_number_of_ticks() {
-    let e = Runner::<6, 8>::new(robot(), RunnerConfig::default(), 0.0105, 1, 1.0).unwrap_err();
+    let e = Runner::<6, 8>::new(robot(), RunnerSettings::default(), 0.0105, 1).unwrap_err();
     assert!(e.to_string().contains("controller.period"), "{e}");
-    let mut cfg = RunnerConfig::default();
+    let mut cfg = RunnerSettings::default();
     cfg.tension_loop.rate = -1.0;
     assert!(
-        Runner::<6, 8>::new(robot(), cfg, 0.01, 1, 1.0)
+        Runner::<6, 8>::new(robot(), cfg, 0.01, 1)
             .unwrap_err()
             .to_string()
             .contains("tension_loop.rate")

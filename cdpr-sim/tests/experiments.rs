@@ -4,12 +4,12 @@
 use cdpr_hw::RunSummary;
 use cdpr_model::presets;
 use cdpr_sim::Scenario;
-use cdpr_sim::experiments::{ControllerKind, RunOptions, RunReport, run_fixed};
+use cdpr_sim::experiments::{ControllerKind, ExperimentSettings, RunReport, run_fixed};
 use proptest::prelude::*;
 
 /// A `--quick` run of a built-in scenario on HRPCable.
 fn quick_run(scenario: Scenario, controller: ControllerKind) -> (RunReport, RunSummary<6, 8>) {
-    let options = RunOptions { quick: true, ..RunOptions::default() };
+    let options = ExperimentSettings::default().quick(true);
     run_fixed::<6, 8>(&presets::hrpcable(), &scenario, controller, &options).unwrap()
 }
 
@@ -125,7 +125,7 @@ proptest! {
         tau_min in 50.0f64..120.0, tau_max in 200.0f64..450.0, seed in 0u64..1000,
     ) {
         let scenario = short_scenario([x, y, z], (tau_min, tau_max));
-        let options = RunOptions { seed, ..RunOptions::default() };
+        let options = ExperimentSettings::default().seed(seed);
         let (r, summary) = run_fixed::<6, 8>(&presets::hrpcable(), &scenario, ControllerKind::Mpc, &options).unwrap();
         for rec in &summary.records {
             for &t in rec.commanded_tensions.iter() {

@@ -4,11 +4,13 @@
 mod common;
 
 use cdpr_hw::{
-    ConstantTensions, ManualClock, RunSummary, Runner, RunnerConfig, Signal, TripReason,
+    ConstantTensions, ManualClock, Recorder, RunSettings, RunSummary, Runner, RunnerSettings,
+    Signal, TripReason,
 };
 use cdpr_mpc::Controller;
 use cdpr_sim::{
-    Fault, PlantConfig, PlantEvent, ReplayBackend, SimPlant, Simulation, Timing, simulate,
+    Fault, PlantEvent, PlantSettings, ReplayBackend, SimPlant, SimulationSettings,
+    StallingController, Timing, run_with_truth, simulate,
 };
 use common::*;
 
@@ -16,14 +18,12 @@ fn run<C: Controller<6, 8>>(
     faults: Vec<Fault>,
     events: Vec<PlantEvent<6>>,
     controller: &mut C,
-    runner: RunnerConfig,
+    runner: RunnerSettings,
 ) -> RunSummary<6, 8> {
-    let mut cfg = PlantConfig::new(model(), start());
+    let mut cfg = PlantSettings::new(model(), start());
     cfg.faults = faults;
     cfg.events = events;
-    let mut scenario = Simulation::new(cfg, 0.4);
-    scenario.timing = Timing::Deterministic;
-    scenario.runner = runner;
+    let scenario = SimulationSettings::new(cfg, 0.4).timing(Timing::Deterministic).runner(runner);
     simulate(&scenario, &Hover(start()), controller).unwrap()
 }
 
@@ -72,7 +72,7 @@ fn every_plant_fault_trips_with_its_reason() {
         (Fault::ControllerStall { time: 0.1, duration: 0.2 }, "missed_deadlines", 0.12, 0.12, true),
     ];
     for (fault, reason, earliest, latest, held) in cases {
-        let s = run(vec![fault], vec![], &mut constant(), RunnerConfig::default());
+        let s = run(vec![fault], vec![], &mut constant(), RunnerSettings::default());
         let trip = s.trip.unwrap_or_else(|| panic!("{fault:?} did not trip"));
         assert_eq!(trip.reason.name(), reason, "{fault:?}: {:?}", trip.reason);
         assert!(
@@ -109,7 +109,7 @@ fn every_plant_fault_trips_with_its_reason() {
 
 #[test]
 fn no_fault_no_trip() {
-    let s = run(vec![], vec![], &mut constant(), RunnerConfig::default());
+    let s = run(vec![], vec![], &mut constant(), RunnerSettings::default());
     assert!(s.trip.is_none(), "{:?}", s.trip);
     assert!(s.records.iter().any(|r| r.motor_commands != T::zeros()));
 }
@@ -117,10 +117,9 @@ fn no_fault_no_trip() {
 #[test]
 fn an_overloaded_load_pin_trips_on_the_measured_tension_range() {
     // A pin reading 250 N high (a mis-calibrated or overloaded pin): above tau_max + margin.
-    let mut cfg = PlantConfig::new(model(), start());
+    let mut cfg = PlantSettings::new(model(), start());
     cfg.load_pins.bias[3] = 250.0;
-    let mut scenario = Simulation::new(cfg, 0.1);
-    scenario.timing = Timing::Deterministic;
+    let scenario = SimulationSettings::new(cfg, 0.1).timing(Timing::Deterministic);
     let s = simulate(&scenario, &Hover(start()), &mut constant()).unwrap();
     let trip = s.trip.expect("an overload must trip");
     match trip.reason {
@@ -133,10 +132,9 @@ fn an_overloaded_load_pin_trips_on_the_measured_tension_range() {
     assert_eq!(trip.time, 0.0);
     check_safe_state(&s, true);
     // 60 N is out of range too (below tau_min - margin), while 20 N would be slack.
-    let mut cfg = PlantConfig::new(model(), start());
+    let mut cfg = PlantSettings::new(model(), start());
     cfg.load_pins.bias[3] = -(hold_tensions(&start())[3] - 50.0);
-    let mut scenario = Simulation::new(cfg, 0.05);
-    scenario.timing = Timing::Deterministic;
+    let scenario = SimulationSettings::new(cfg, 0.05).timing(Timing::Deterministic);
     let s = simulate(&scenario, &Hover(start()), &mut constant()).unwrap();
     assert!(
         matches!(s.trip.unwrap().reason, TripReason::TensionOutOfRange { cable: 3, .. }),
@@ -149,7 +147,7 @@ fn an_overloaded_load_pin_trips_on_the_measured_tension_range() {
 fn inconsistent_encoders_trip_on_the_fk() {
     // Record a healthy hover, then let encoder 1 drift at 20 rad/s (6 cm/s of cable): too
     // slow for the jump check, inconsistent with the other seven cables.
-    let s = run(vec![], vec![], &mut constant(), RunnerConfig::default());
+    let s = run(vec![], vec![], &mut constant(), RunnerSettings::default());
     let mut replay = ReplayBackend::from_records(&s.records).unwrap();
     let mut frames = replay.frames().to_vec();
     for f in &mut frames {
@@ -159,12 +157,13 @@ fn inconsistent_encoders_trip_on_the_fk() {
         }
     }
     replay = ReplayBackend::new(frames).unwrap();
-    let mut runner = Runner::new(robot(), RunnerConfig::default(), 0.01, 1, 0.4).unwrap();
+    let mut runner = Runner::new(robot(), RunnerSettings::default(), 0.01, 1).unwrap();
     let mut clock = ManualClock::new();
     let mut c = constant();
-    runner.start(&mut replay, &mut clock, &start()).unwrap();
-    runner.run(&mut replay, &mut c, &Hover(start()), &mut clock, 0.4, false);
-    let s = runner.finish("constant", 0.0).unwrap();
+    let run = RunSettings::new(0.4);
+    let s =
+        cdpr_hw::run(&mut runner, &mut replay, &mut c, &Hover(start()), &mut clock, &start(), &run)
+            .unwrap();
     let trip = s.trip.expect("drifting encoder must trip");
     match trip.reason {
         TripReason::FkNotConverged { residual, .. } => assert!(residual > 1e-3),
@@ -184,7 +183,7 @@ fn controller_faults_trip_or_are_clamped() {
         next: 0,
         hold,
     };
-    let s = run(vec![], vec![], &mut c, RunnerConfig::default());
+    let s = run(vec![], vec![], &mut c, RunnerSettings::default());
     let trip = s.trip.unwrap();
     assert_eq!(trip.reason, TripReason::NonFinite { signal: Signal::CommandedTension, index: 3 });
     assert!((trip.time - 0.02).abs() < 1e-9);
@@ -193,14 +192,14 @@ fn controller_faults_trip_or_are_clamped() {
     let mut bad_twist = X::zeros();
     bad_twist[4] = f64::INFINITY;
     let mut c = Scripted { script: vec![Some((hold, bad_twist))], next: 0, hold };
-    let s = run(vec![], vec![], &mut c, RunnerConfig::default());
+    let s = run(vec![], vec![], &mut c, RunnerSettings::default());
     assert_eq!(
         s.trip.unwrap().reason,
         TripReason::NonFinite { signal: Signal::PredictedTwist, index: 4 }
     );
 
     let mut c = Scripted { script: vec![None], next: 0, hold };
-    let s = run(vec![], vec![], &mut c, RunnerConfig::default());
+    let s = run(vec![], vec![], &mut c, RunnerSettings::default());
     let trip = s.trip.unwrap();
     assert_eq!(trip.reason, TripReason::ControllerFailed { consecutive: 3 });
     assert!((trip.time - 0.02).abs() < 1e-9);
@@ -212,7 +211,7 @@ fn controller_faults_trip_or_are_clamped() {
     high[0] = 520.0;
     high[1] = -3.0;
     let mut c = Scripted { script: vec![Some((high, X::zeros()))], next: 0, hold };
-    let s = run(vec![], vec![], &mut c, RunnerConfig::default());
+    let s = run(vec![], vec![], &mut c, RunnerSettings::default());
     assert!(s.trip.is_none(), "{:?}", s.trip);
     assert_eq!(s.limit_violations, s.controller_steps);
     assert_eq!(s.commanded_tension.max, 520.0);
@@ -222,7 +221,7 @@ fn controller_faults_trip_or_are_clamped() {
         s.records.iter().all(|r| r.desired_tensions[0] == 400.0 && r.desired_tensions[1] == 100.0)
     );
     // ... and tripping when asked to.
-    let mut cfg = RunnerConfig::default();
+    let mut cfg = RunnerSettings::default();
     cfg.supervisor.trip_on_command_clamp = true;
     let mut c = Scripted { script: vec![Some((high, X::zeros()))], next: 0, hold };
     let s = run(vec![], vec![], &mut c, cfg);
@@ -231,25 +230,25 @@ fn controller_faults_trip_or_are_clamped() {
 
 #[test]
 fn nothing_goes_out_until_an_explicit_reset() {
-    let mut cfg = PlantConfig::new(model(), start());
-    cfg.faults.push(Fault::ControllerStall { time: 0.05, duration: 0.05 });
+    let cfg = PlantSettings::new(model(), start())
+        .fault(Fault::ControllerStall { time: 0.05, duration: 0.05 });
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
-    let mut runner = Runner::new(robot(), RunnerConfig::default(), 0.01, 1, 0.5).unwrap();
-    runner.inject_controller_stalls(&cdpr_sim::simulate::controller_stalls(&cfg.faults));
+    let mut runner = Runner::new(robot(), RunnerSettings::default(), 0.01, 1).unwrap();
     let mut clock = ManualClock::new();
-    let mut c = constant();
+    let mut c = StallingController::new(constant(), &cfg.faults);
+    let mut records = Recorder::for_run(&runner, 0.5);
+    let hover = Hover(start());
     runner.start(&mut plant, &mut clock, &start()).unwrap();
-    runner.run(&mut plant, &mut c, &Hover(start()), &mut clock, 0.2, false);
+    run_with_truth(&mut runner, &mut plant, &mut c, &hover, &mut clock, 0.2, false, &mut records);
     assert_eq!(runner.supervisor().trip().unwrap().reason.name(), "missed_deadlines");
     // The stall is long over, yet the hold stays.
-    assert_eq!(runner.last_record().unwrap().motor_commands, T::zeros());
+    assert_eq!(records.records().last().unwrap().motor_commands, T::zeros());
     let tripped_at = runner.supervisor().trip().unwrap().time;
     runner.reset_supervisor();
-    runner.run(&mut plant, &mut c, &Hover(start()), &mut clock, 0.4, false);
+    run_with_truth(&mut runner, &mut plant, &mut c, &hover, &mut clock, 0.4, false, &mut records);
     assert!(runner.supervisor().trip().is_none(), "{:?}", runner.supervisor().trip());
-    let s = runner.finish("constant", 0.0).unwrap();
     assert!(tripped_at < 0.1);
-    let after_reset: Vec<_> = s.records.iter().filter(|r| r.time > 0.2).collect();
+    let after_reset: Vec<_> = records.records().iter().filter(|r| r.time > 0.2).collect();
     assert!(after_reset.iter().any(|r| r.motor_commands != T::zeros()), "commands resumed");
     assert!(after_reset.iter().any(|r| r.controller_update), "the controller ran again");
 }

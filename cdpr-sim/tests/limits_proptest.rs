@@ -5,10 +5,10 @@
 mod common;
 
 use cdpr_hw::{
-    AccelerationLimiter, Backend, DriveFault, DriveFeedback, GroundTruth, ManualClock, Runner,
-    RunnerConfig, TensionReading, TensionSensors, VelocityLimiter, WinchDrives,
+    AccelerationLimiter, Backend, DriveFault, DriveFeedback, ManualClock, Observers, Runner,
+    RunnerSettings, TensionReading, TensionSensors, VelocityLimiter, WinchDrives,
 };
-use cdpr_sim::{PlantConfig, SimPlant};
+use cdpr_sim::{GroundTruth, PlantSettings, SimPlant, TruthSource, run_with_truth};
 use common::*;
 use nalgebra::SVector;
 use proptest::prelude::*;
@@ -59,6 +59,9 @@ impl Backend<6, 8> for Monitor {
     fn advance_to(&mut self, time: f64) {
         self.plant.advance_to(time)
     }
+}
+
+impl TruthSource<6, 8> for Monitor {
     fn ground_truth(&self) -> Option<GroundTruth<6, 8>> {
         self.plant.ground_truth()
     }
@@ -88,7 +91,7 @@ proptest! {
 
     #[test]
     fn nothing_outside_the_limits_reaches_the_drives(script in proptest::collection::vec(entry(), 1..12)) {
-        let cfg = PlantConfig::new(model(), start());
+        let cfg = PlantSettings::new(model(), start());
         let speed = model().winch.motor_speed_limit;
         let accel = cfg.motor.acceleration_limit;
         let monitor = Monitor {
@@ -106,11 +109,13 @@ proptest! {
         .unwrap();
         let hold = hold_tensions(&start());
         let mut c = Scripted { script, next: 0, hold };
-        let mut runner = Runner::new(robot(), RunnerConfig::default(), 0.01, 2, 0.1).unwrap();
+        let mut runner = Runner::new(robot(), RunnerSettings::default(), 0.01, 2).unwrap();
+        let mut observers = Observers::new(&runner, 0.1, true, None).unwrap();
         let mut clock = ManualClock::new();
         runner.start(&mut backend, &mut clock, &start()).unwrap();
-        runner.run(&mut backend, &mut c, &Hover(start()), &mut clock, 0.1, false);
-        let s = runner.finish("scripted", 0.0).unwrap();
+        let (b, o) = (&mut backend, &mut observers);
+        run_with_truth(&mut runner, b, &mut c, &Hover(start()), &mut clock, 0.1, false, o);
+        let s = observers.finish(&runner, "scripted", 0.0).unwrap();
         let m = backend.inner().inner();
         prop_assert_eq!(m.count, 101);
         prop_assert!(m.all_finite);

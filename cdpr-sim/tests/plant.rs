@@ -6,7 +6,7 @@ mod common;
 use cdpr_hw::{TensionSensors, WinchDrives};
 use cdpr_model::{Robot, RobotModel};
 use cdpr_sim::{
-    EncoderConfig, Fault, Payload, PlantConfig, PlantEvent, SimPlant, equilibrium_tensions,
+    EncoderSettings, Fault, Payload, PlantEvent, PlantSettings, SimPlant, resting_tensions,
 };
 use common::*;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -47,7 +47,7 @@ fn conservative(model: &mut RobotModel) {
 fn energy_error(step: f64, duration: f64) -> (f64, f64, f64, f64) {
     let mut m = model();
     conservative(&mut m);
-    let mut cfg = PlantConfig::new(m, start());
+    let mut cfg = PlantSettings::new(m, start());
     cfg.step = step;
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
     let e_static = plant.energy();
@@ -108,7 +108,7 @@ fn shortest_cable_pose() -> (X, f64) {
                     0.0,
                     0.0,
                 );
-                if equilibrium_tensions(&robot, &x, &SVector::zeros()).is_ok() {
+                if resting_tensions(&robot, &x).is_ok() {
                     let l = robot.lengths(&x).min();
                     if l < best.1 {
                         best = (x, l);
@@ -124,7 +124,7 @@ fn shortest_cable_pose() -> (X, f64) {
 fn integrator_is_stable_at_the_shortest_cable_and_the_bound_is_sharp() {
     let (x, shortest) = shortest_cable_pose();
     assert!(shortest < 2.6, "the search should reach short cables, got {shortest} m at {x:?}");
-    let plant = SimPlant::<6, 8>::new(&PlantConfig::new(model(), x)).unwrap();
+    let plant = SimPlant::<6, 8>::new(&PlantSettings::new(model(), x)).unwrap();
     let omega = plant.stiffest_mode();
     // A single cable on the platform mass bounds the stiffest mode from below.
     let single = (model().cable_properties.axial_stiffness / shortest / 23.0305).sqrt();
@@ -133,7 +133,7 @@ fn integrator_is_stable_at_the_shortest_cable_and_the_bound_is_sharp() {
     assert!(omega * h < 0.5, "omega_max h = {} (symplectic Euler needs < 2)", omega * h);
 
     // Full model (gravity, damping) at the default step: a push decays.
-    let mut plant = SimPlant::<6, 8>::new(&PlantConfig::new(model(), x)).unwrap();
+    let mut plant = SimPlant::<6, 8>::new(&PlantSettings::new(model(), x)).unwrap();
     let e_rest = plant.energy();
     plant.set_state(x, X::new(0.005, 0.0, -0.005, 0.01, 0.0, 0.0));
     let e0 = plant.energy() - e_rest;
@@ -145,7 +145,7 @@ fn integrator_is_stable_at_the_shortest_cable_and_the_bound_is_sharp() {
     // (Undamped; gravity stays, it does not change the stiffness.)
     let mut m = model();
     m.cable_properties.damping = 0.0;
-    let mut cfg = PlantConfig::new(m, x);
+    let mut cfg = PlantSettings::new(m, x);
     let undamped = SimPlant::<6, 8>::new(&cfg).unwrap();
     cfg.step = 2.2 / undamped.stiffest_mode();
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
@@ -174,7 +174,7 @@ fn plant_acceleration_matches_cdpr_model_forward_dynamics() {
         com: Vector3::new(0.1, -0.05, 0.2),
         inertia: Matrix3::new(0.3, 0.02, 0.0, 0.02, 0.5, -0.01, 0.0, -0.01, 0.4),
     };
-    let mut cfg = PlantConfig::new(model(), start());
+    let mut cfg = PlantSettings::new(model(), start());
     cfg.events.push(PlantEvent::Payload(payload));
     cfg.events.push(PlantEvent::ExternalWrench {
         start: 0.0,
@@ -208,7 +208,7 @@ fn hover_at_the_equilibrium_tensions_stays() {
         [start(), X::new(-1.5, 0.0, 1.5, 0.0, 0.0, 0.0), X::new(0.3, -0.2, 1.1, 0.05, -0.03, 0.1)]
     {
         let tau = hold_tensions(&x);
-        let mut plant = SimPlant::<6, 8>::new(&PlantConfig::new(model(), x)).unwrap();
+        let mut plant = SimPlant::<6, 8>::new(&PlantSettings::new(model(), x)).unwrap();
         // The elastic cables carry the distribution exactly.
         assert!((plant.tensions() - tau).amax() < 1e-6, "{:?} vs {tau:?}", plant.tensions());
         plant.advance(1.0);
@@ -220,7 +220,7 @@ fn hover_at_the_equilibrium_tensions_stays() {
 #[test]
 fn positive_motor_velocity_raises_the_tension_of_a_taut_cable() {
     for (v, raises) in [(2.0, true), (-2.0, false)] {
-        let mut cfg = PlantConfig::new(model(), start());
+        let mut cfg = PlantSettings::new(model(), start());
         cfg.actuation_delay = 0.0;
         let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
         plant.enable().unwrap();
@@ -241,7 +241,7 @@ fn payload_and_external_wrench_deflect_by_the_cable_stiffness() {
     let g = 9.81;
     let cases = [(Some(11.5), X::zeros()), (None, X::new(40.0, -25.0, -60.0, 8.0, -5.0, 6.0))];
     for (mass, wrench) in cases {
-        let mut cfg = PlantConfig::new(model(), start());
+        let mut cfg = PlantSettings::new(model(), start());
         match mass {
             Some(m) => cfg.events.push(PlantEvent::Payload(Payload {
                 time: 0.05,
@@ -271,7 +271,7 @@ fn payload_and_external_wrench_deflect_by_the_cable_stiffness() {
 
 #[test]
 fn motor_velocity_loop_is_a_first_order_lag_with_limits_and_delay() {
-    let mut cfg = PlantConfig::new(model(), start());
+    let mut cfg = PlantSettings::new(model(), start());
     cfg.actuation_delay = 0.0;
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
     plant.enable().unwrap();
@@ -313,7 +313,7 @@ fn motor_velocity_loop_is_a_first_order_lag_with_limits_and_delay() {
 
 #[test]
 fn load_pins_have_their_rate_bias_and_noise() {
-    let mut cfg = PlantConfig::new(model(), start());
+    let mut cfg = PlantSettings::new(model(), start());
     cfg.load_pins.rate = 500.0;
     cfg.load_pins.noise_std = 2.0;
     cfg.load_pins.bias = T::from_fn(|i, _| i as f64);
@@ -342,8 +342,9 @@ fn load_pins_have_their_rate_bias_and_noise() {
 
 #[test]
 fn encoders_quantise_by_floor_and_glitch_by_counts() {
-    let mut cfg = PlantConfig::new(model(), start());
-    cfg.encoder = EncoderConfig { counts_per_revolution: 4096.0, velocity_resolution: 0.0 };
+    let mut cfg = PlantSettings::new(model(), start());
+    cfg.encoder =
+        EncoderSettings::default().counts_per_revolution(4096.0).velocity_resolution(None);
     cfg.faults.push(Fault::EncoderGlitch { axis: 2, time: 0.05, duration: 0.01, counts: 1000 });
     cfg.actuation_delay = 0.0;
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
@@ -369,7 +370,7 @@ fn encoders_quantise_by_floor_and_glitch_by_counts() {
 
 #[test]
 fn a_slack_cable_carries_nothing() {
-    let mut cfg = PlantConfig::new(model(), start());
+    let mut cfg = PlantSettings::new(model(), start());
     cfg.faults.push(Fault::CableSlack { cable: 0, time: 0.01, payout: 0.01 });
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
     assert!(plant.tensions()[0] > 100.0);
@@ -383,10 +384,10 @@ fn a_slack_cable_carries_nothing() {
 
 #[test]
 fn invalid_configurations_name_the_field() {
-    let cases: Vec<(PlantConfig<6, 8>, &str)> = vec![
+    let cases: Vec<(PlantSettings<6, 8>, &str)> = vec![
         (
             {
-                let mut c = PlantConfig::new(model(), start());
+                let mut c = PlantSettings::new(model(), start());
                 c.step = 0.0;
                 c
             },
@@ -394,7 +395,7 @@ fn invalid_configurations_name_the_field() {
         ),
         (
             {
-                let mut c = PlantConfig::new(model(), start());
+                let mut c = PlantSettings::new(model(), start());
                 c.motor.time_constant = f64::NAN;
                 c
             },
@@ -402,7 +403,7 @@ fn invalid_configurations_name_the_field() {
         ),
         (
             {
-                let mut c = PlantConfig::new(model(), start());
+                let mut c = PlantSettings::new(model(), start());
                 c.load_pins.noise_std = -1.0;
                 c
             },
@@ -410,7 +411,7 @@ fn invalid_configurations_name_the_field() {
         ),
         (
             {
-                let mut c = PlantConfig::new(model(), start());
+                let mut c = PlantSettings::new(model(), start());
                 c.faults.push(Fault::LoadPinLost { cable: 8, time: 0.0 });
                 c
             },
@@ -418,7 +419,7 @@ fn invalid_configurations_name_the_field() {
         ),
         (
             {
-                let mut c = PlantConfig::new(model(), start());
+                let mut c = PlantSettings::new(model(), start());
                 c.start_tensions = Some(T::repeat(150.0));
                 c
             },
@@ -426,7 +427,7 @@ fn invalid_configurations_name_the_field() {
         ),
         (
             {
-                let mut c = PlantConfig::new(model(), start());
+                let mut c = PlantSettings::new(model(), start());
                 c.start_pose[0] = f64::INFINITY;
                 c
             },
@@ -438,7 +439,8 @@ fn invalid_configurations_name_the_field() {
         assert!(e.to_string().contains(field), "{e} should name {field}");
     }
     // A start pose that no tensions within the limits can hold.
-    let e = SimPlant::<6, 8>::new(&PlantConfig::new(model(), X::new(0.0, 0.0, 2.9, 0.0, 0.0, 0.0)))
-        .unwrap_err();
+    let e =
+        SimPlant::<6, 8>::new(&PlantSettings::new(model(), X::new(0.0, 0.0, 2.9, 0.0, 0.0, 0.0)))
+            .unwrap_err();
     assert!(e.to_string().contains("not statically feasible"), "{e}");
 }

@@ -9,7 +9,7 @@ use std::path::{Path as FsPath, PathBuf};
 
 use cdpr_hw::RunSummary;
 use cdpr_model::{MotionPattern, Robot, RobotModel};
-use cdpr_sim::experiments::{ControllerKind, RunOptions, RunReport, run_fixed};
+use cdpr_sim::experiments::{ControllerKind, ExperimentSettings, RunReport, run_fixed};
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -62,15 +62,14 @@ pub struct RunFlags {
 
 impl RunFlags {
     /// The run options these flags ask for.
-    pub fn options(&self) -> RunOptions {
-        RunOptions {
-            hp: self.hp,
-            hc: self.hc,
-            dt: self.dt,
-            seed: self.seed,
-            quick: self.quick,
-            out_dir: Some(self.out.clone()),
-        }
+    pub fn options(&self) -> ExperimentSettings {
+        ExperimentSettings::default()
+            .hp(self.hp)
+            .hc(self.hc)
+            .dt(self.dt)
+            .seed(self.seed)
+            .quick(self.quick)
+            .out_dir(Some(self.out.clone()))
     }
 }
 
@@ -222,7 +221,7 @@ pub fn run_experiments(
     model: &RobotModel,
     scenarios: &[Scenario],
     controllers: &[ControllerKind],
-    options: &RunOptions,
+    options: &ExperimentSettings,
     progress: bool,
 ) -> Result<Outcome, String> {
     let dir = options.out_dir.clone().ok_or("an output directory is required")?;
@@ -272,7 +271,7 @@ fn run_and_plot<const N: usize, const M: usize>(
     robot: &Robot<N, M>,
     scenario: &Scenario,
     controller: ControllerKind,
-    options: &RunOptions,
+    options: &ExperimentSettings,
     dir: &FsPath,
     pattern: MotionPattern,
 ) -> Result<(RunReport, Vec<PathBuf>, PathTrace), String> {

@@ -6,7 +6,7 @@ use cdpr_kinematics::control::{
 };
 use cdpr_kinematics::trajectory::{Reference, TrajectorySample};
 use cdpr_model::{Robot, RobotModel, presets};
-use cdpr_sim::equilibrium_tensions;
+use cdpr_sim::resting_tensions;
 use nalgebra::SVector;
 
 pub type X = SVector<f64, 6>;
@@ -25,7 +25,7 @@ pub fn start() -> X {
 }
 
 pub fn hold_tensions(x: &X) -> T {
-    equilibrium_tensions(&robot(), x, &SVector::zeros()).unwrap()
+    resting_tensions(&robot(), x).unwrap()
 }
 
 /// Holds one pose.
