@@ -44,6 +44,21 @@ pub enum SimError {
         /// What is wrong there.
         reason: LogError,
     },
+    /// A scenario could not be read or does not fit the robot.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// The controller's settings were refused.
+    #[error(transparent)]
+    Controller(#[from] cdpr_mpc::SettingsError),
+    /// The output directory could not be created.
+    #[error("output directory {}", .path.display())]
+    OutputDir {
+        /// The directory.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
     /// A recorded log could not be read from disk.
     #[error("log {path}: cannot be read")]
     LogFile {

@@ -12,8 +12,9 @@ use std::path::PathBuf;
 
 use cdpr_hw::RunSummary;
 
-use crate::plant::{Fault, Payload, PlantEvent, PlantSettings};
-use crate::scenario::Scenario;
+use crate::error::{Result, SimError};
+use crate::plant::{Payload, PlantEvent, PlantSettings};
+use crate::scenario::{Scenario, ScenarioError};
 use crate::simulate::{SimulationSettings, simulate};
 
 /// Which controller closes the loop.
@@ -155,12 +156,17 @@ pub struct RunReport {
 }
 
 /// The pose vector of `values`, checked against the robot's dof.
-fn pose_vector<const N: usize>(values: &[f64], field: &str) -> Result<SVector<f64, N>, String> {
+fn pose_vector<const N: usize>(
+    values: &[f64],
+    field: impl FnOnce() -> String,
+) -> Result<SVector<f64, N>, ScenarioError> {
     if values.len() != N {
-        return Err(format!(
-            "{field} has {} values, the robot has {N} degrees of freedom",
-            values.len()
-        ));
+        return Err(ScenarioError::Length {
+            field: field(),
+            found: values.len(),
+            of: "the robot's pose",
+            expected: N,
+        });
     }
     Ok(SVector::from_column_slice(values))
 }
@@ -169,52 +175,14 @@ fn pose_vector<const N: usize>(values: &[f64], field: &str) -> Result<SVector<f6
 pub fn build_path<const N: usize>(
     pattern: MotionPattern,
     scenario: &Scenario,
-) -> Result<Path<N>, String> {
-    let mut builder = Path::builder(pattern, pose_vector::<N>(&scenario.start, "start")?)
+) -> Result<Path<N>, ScenarioError> {
+    let mut builder = Path::builder(pattern, pose_vector::<N>(&scenario.start, || "start".into())?)
         .dwell(scenario.initial_dwell);
     for (k, s) in scenario.segments.iter().enumerate() {
-        builder = builder
-            .segment(pose_vector::<N>(&s.to, &format!("segments[{k}].to"))?, s.duration)
-            .dwell(s.dwell);
+        let to = pose_vector::<N>(&s.to, || format!("segments[{k}].to"))?;
+        builder = builder.segment(to, s.duration).dwell(s.dwell);
     }
-    builder.build().map_err(|e| e.to_string())
-}
-
-fn faults_of(scenario: &Scenario, m: usize) -> Result<Vec<Fault>, String> {
-    let mut out = Vec::new();
-    for (k, f) in scenario.faults.iter().enumerate() {
-        let index = || -> Result<usize, String> {
-            match f.cable {
-                Some(c) if (1..=m).contains(&c) => Ok(c - 1),
-                Some(c) => Err(format!("faults[{k}].cable = {c} is not in 1..={m}")),
-                None => Err(format!("faults[{k}] ({}) needs `cable`", f.kind)),
-            }
-        };
-        let duration = f.duration.unwrap_or(0.1);
-        out.push(match f.kind.as_str() {
-            "load_pin_lost" => Fault::LoadPinLost { cable: index()?, time: f.time },
-            "load_pin_stuck" => Fault::LoadPinStuck { cable: index()?, time: f.time },
-            "encoder_glitch" => Fault::EncoderGlitch {
-                axis: index()?,
-                time: f.time,
-                duration,
-                counts: f.amount.unwrap_or(1000.0) as i64,
-            },
-            "cable_slack" => Fault::CableSlack {
-                cable: index()?,
-                time: f.time,
-                payout: f.amount.unwrap_or(0.05),
-            },
-            "drive_fault" => Fault::DriveFault {
-                axis: index()?,
-                time: f.time,
-                code: f.amount.unwrap_or(0x7500 as f64) as u16,
-            },
-            "controller_stall" => Fault::ControllerStall { time: f.time, duration },
-            other => return Err(format!("faults[{k}].kind = `{other}` is not a known fault")),
-        });
-    }
-    Ok(out)
+    builder.build().map_err(ScenarioError::Path)
 }
 
 /// MPC settings for any robot: the paper's weights, projected on the pattern's rows.
@@ -246,14 +214,14 @@ pub fn run_fixed<const N: usize, const M: usize>(
     scenario: &Scenario,
     controller: ControllerKind,
     options: &ExperimentSettings,
-) -> Result<(RunReport, RunSummary<N, M>), String> {
+) -> Result<(RunReport, RunSummary<N, M>)> {
     scenario.check()?;
     let mut model = model.clone();
     model.set_tension_limits(scenario.tension_min, scenario.tension_max);
-    let robot = Robot::<N, M>::new(model.clone()).map_err(|e| e.to_string())?;
+    let robot = Robot::<N, M>::new(model.clone())?;
     let pattern = model.motion_pattern;
     let path = build_path::<N>(pattern, scenario)?;
-    let start = pose_vector::<N>(&scenario.start, "start")?;
+    let start = pose_vector::<N>(&scenario.start, || "start".into())?;
 
     let mut plant = PlantSettings::<N, M>::new(model.clone(), start).seed(options.seed);
     for p in &scenario.payloads {
@@ -264,23 +232,23 @@ pub fn run_fixed<const N: usize, const M: usize>(
             inertia: p.inertia.map_or_else(Matrix3::zeros, |r| Matrix3::from_fn(|i, j| r[i][j])),
         }));
     }
-    plant.faults = faults_of(scenario, M)?;
+    plant.faults = scenario.plant_faults(M)?;
     let mut sim = SimulationSettings::new(plant, scenario.run_duration(options.quick))
         .nominal_model(model.clone());
     if let Some(dir) = &options.out_dir {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|source| SimError::OutputDir { path: dir.clone(), source })?;
         sim.log_path = Some(dir.join(format!("{}_{}.csv", scenario.name, controller.name())));
     }
 
     let summary = match controller {
         ControllerKind::Mpc => {
-            let mut mpc = Mpc::new(robot, mpc_settings::<N, M>(pattern, options, scenario))
-                .map_err(|e| e.to_string())?;
-            simulate(&sim, &path, &mut mpc).map_err(|e| e.to_string())?
+            let mut mpc = Mpc::new(robot, mpc_settings::<N, M>(pattern, options, scenario))?;
+            simulate(&sim, &path, &mut mpc)?
         }
         ControllerKind::Baseline => {
             let mut baseline = baseline_controller::<N, M>(robot, options)?;
-            simulate(&sim, &path, &mut baseline).map_err(|e| e.to_string())?
+            simulate(&sim, &path, &mut baseline)?
         }
     };
     let report = report_of(scenario, controller, &summary);
@@ -335,10 +303,10 @@ pub fn report_of<const N: usize, const M: usize>(
 pub fn baseline_controller<const N: usize, const M: usize>(
     robot: Robot<N, M>,
     options: &ExperimentSettings,
-) -> Result<ComputedTorque<N, M>, String> {
+) -> Result<ComputedTorque<N, M>> {
     let mut settings = ComputedTorqueSettings::<N, M>::default();
     if let Some(dt) = options.dt {
         settings = settings.sampling_time(dt);
     }
-    ComputedTorque::new(robot, settings).map_err(|e| e.to_string())
+    Ok(ComputedTorque::new(robot, settings)?)
 }

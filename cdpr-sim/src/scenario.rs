@@ -22,14 +22,44 @@
 //! inertia = [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]]   # optional (kg m^2)
 //!
 //! [[faults]]                   # optional; cable and axis numbers count from 1
-//! kind = "load_pin_lost"       # load_pin_lost | load_pin_stuck | encoder_glitch |
-//! time = 20.0                  # cable_slack | drive_fault | controller_stall
+//! kind = "load_pin_lost"       # the pin of `cable` reports no valid value from `time` on
+//! time = 20.0
 //! cable = 3
+//!
+//! [[faults]]
+//! kind = "encoder_glitch"      # the encoder of `axis` reads `counts` high for `duration`
+//! time = 21.0
+//! axis = 4
+//! duration = 0.05              # optional, 0.1 s
+//! counts = 500                 # optional, 1000 (1 to 2^31 - 1)
+//!
+//! [[faults]]
+//! kind = "drive_fault"         # the drive of `axis` faults with error `code`
+//! time = 25.0
+//! axis = 6
+//! code = 0x2310                # optional, 0x7500
 //! ```
+//!
+//! The fault kinds and their fields (`time` in seconds from the start, always required):
+//!
+//! | `kind` | fields | defaults |
+//! |---|---|---|
+//! | `load_pin_lost` | `cable` | |
+//! | `load_pin_stuck` | `cable` | |
+//! | `encoder_glitch` | `axis`, `duration` (s), `counts` | 0.1 s, 1000 counts |
+//! | `cable_slack` | `cable`, `payout` (m slipped off the drum) | 0.05 m |
+//! | `drive_fault` | `axis`, `code` (CiA-402 0x603F, 0 to 0xFFFF) | 0x7500 |
+//! | `controller_stall` | `duration` (s) | 0.1 s |
+//!
+//! Any other field is refused, and so is a value out of its range (a negative time, a
+//! cable 0, a code beyond 0xFFFF), with an error naming the field.
 
-use std::path::Path as FsPath;
+use std::path::{Path as FsPath, PathBuf};
 
+use cdpr_kinematics::KinematicsError;
 use serde::{Deserialize, Serialize};
+
+use crate::plant::Fault;
 
 /// The scenario file's schema version.
 pub const SCENARIO_FORMAT: u32 = 1;
@@ -63,24 +93,298 @@ pub struct PayloadSpec {
     pub inertia: Option<[[f64; 3]; 3]>,
 }
 
-/// An injected fault. Cable and axis numbers count from 1, as in the model files.
+/// An injected fault, as written in a scenario file: cable and axis numbers count from 1,
+/// as in the model files. See the module docs for the kinds and their defaults.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FaultSpec {
-    /// `load_pin_lost`, `load_pin_stuck`, `encoder_glitch`, `cable_slack`,
-    /// `drive_fault` or `controller_stall`.
-    pub kind: String,
-    /// When (s).
-    pub time: f64,
-    /// Cable or axis number (from 1), for the faults that have one.
-    #[serde(default)]
-    pub cable: Option<usize>,
-    /// Duration (s) of an encoder glitch or a controller stall.
-    #[serde(default)]
-    pub duration: Option<f64>,
-    /// Encoder glitch offset (counts), slipped cable length (m) or drive error code.
-    #[serde(default)]
-    pub amount: Option<f64>,
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FaultSpec {
+    /// The load pin of `cable` stops reporting valid values (wire break).
+    LoadPinLost {
+        /// When (s).
+        time: f64,
+        /// Cable number (from 1).
+        cable: i64,
+    },
+    /// The load pin of `cable` freezes at its last value.
+    LoadPinStuck {
+        /// When (s).
+        time: f64,
+        /// Cable number (from 1).
+        cable: i64,
+    },
+    /// The encoder of `axis` reads `counts` high during `[time, time + duration)`.
+    EncoderGlitch {
+        /// When (s).
+        time: f64,
+        /// Axis number (from 1).
+        axis: i64,
+        /// How long (s); 0.1 s when absent.
+        #[serde(default = "default_duration")]
+        duration: f64,
+        /// The offset (encoder counts, 1 to 2^31 - 1); 1000 when absent.
+        #[serde(default = "default_counts")]
+        counts: i64,
+    },
+    /// `payout` metres of `cable` slip off its drum: the cable goes slack.
+    CableSlack {
+        /// When (s).
+        time: f64,
+        /// Cable number (from 1).
+        cable: i64,
+        /// Slipped length (m); 0.05 m when absent.
+        #[serde(default = "default_payout")]
+        payout: f64,
+    },
+    /// The drive of `axis` faults with error `code`.
+    DriveFault {
+        /// When (s).
+        time: f64,
+        /// Axis number (from 1).
+        axis: i64,
+        /// CiA-402 error code 0x603F (0 to 0xFFFF); 0x7500 (communication) when absent.
+        #[serde(default = "default_code")]
+        code: i64,
+    },
+    /// The outer controller has no result during `[time, time + duration)`.
+    ControllerStall {
+        /// When (s).
+        time: f64,
+        /// How long (s); 0.1 s when absent.
+        #[serde(default = "default_duration")]
+        duration: f64,
+    },
+}
+
+fn default_duration() -> f64 {
+    0.1
+}
+
+fn default_counts() -> i64 {
+    1000
+}
+
+fn default_payout() -> f64 {
+    0.05
+}
+
+fn default_code() -> i64 {
+    0x7500
+}
+
+/// The largest encoder glitch of a scenario (counts): far beyond any encoder's
+/// resolution, and small enough that no sum of glitches overflows.
+const MAX_GLITCH_COUNTS: i64 = i32::MAX as i64;
+
+impl FaultSpec {
+    /// When the fault happens (s).
+    pub fn time(&self) -> f64 {
+        match *self {
+            FaultSpec::LoadPinLost { time, .. }
+            | FaultSpec::LoadPinStuck { time, .. }
+            | FaultSpec::EncoderGlitch { time, .. }
+            | FaultSpec::CableSlack { time, .. }
+            | FaultSpec::DriveFault { time, .. }
+            | FaultSpec::ControllerStall { time, .. } => time,
+        }
+    }
+
+    /// Checks every field of the `k`-th fault that does not depend on the robot.
+    pub fn check(&self, k: usize) -> Result<(), ScenarioError> {
+        let field = |name: &str| format!("faults[{k}].{name}");
+        at_least_zero(self.time(), || field("time"))?;
+        let number = |name: &str, n: i64| {
+            if n >= 1 {
+                Ok(())
+            } else {
+                Err(ScenarioError::Integer {
+                    field: field(name),
+                    value: n,
+                    reason: "cables and axes count from 1",
+                })
+            }
+        };
+        match *self {
+            FaultSpec::LoadPinLost { cable, .. } | FaultSpec::LoadPinStuck { cable, .. } => {
+                number("cable", cable)
+            }
+            FaultSpec::EncoderGlitch { axis, duration, counts, .. } => {
+                number("axis", axis)?;
+                at_least_zero(duration, || field("duration"))?;
+                if !(1..=MAX_GLITCH_COUNTS).contains(&counts) {
+                    return Err(ScenarioError::Integer {
+                        field: field("counts"),
+                        value: counts,
+                        reason: "must be between 1 and 2^31 - 1 counts",
+                    });
+                }
+                Ok(())
+            }
+            FaultSpec::CableSlack { cable, payout, .. } => {
+                number("cable", cable)?;
+                at_least_zero(payout, || field("payout"))
+            }
+            FaultSpec::DriveFault { axis, code, .. } => {
+                number("axis", axis)?;
+                if u16::try_from(code).is_err() {
+                    return Err(ScenarioError::Integer {
+                        field: field("code"),
+                        value: code,
+                        reason: "is not a CiA-402 error code (0 to 0xFFFF)",
+                    });
+                }
+                Ok(())
+            }
+            FaultSpec::ControllerStall { duration, .. } => {
+                at_least_zero(duration, || field("duration"))
+            }
+        }
+    }
+
+    /// The plant's fault for the `k`-th fault of a scenario on a robot with `cables`
+    /// cables (0-based indices). Fails as [`FaultSpec::check`] does, or naming a cable or
+    /// axis the robot does not have.
+    pub fn to_fault(&self, k: usize, cables: usize) -> Result<Fault, ScenarioError> {
+        self.check(k)?;
+        let index = |name: &str, n: i64| match usize::try_from(n) {
+            Ok(n) if (1..=cables).contains(&n) => Ok(n - 1),
+            _ => Err(ScenarioError::NoSuchCable {
+                field: format!("faults[{k}].{name}"),
+                value: n,
+                cables,
+            }),
+        };
+        // `check` bounded every integer below: the conversions cannot fail.
+        Ok(match *self {
+            FaultSpec::LoadPinLost { time, cable } => {
+                Fault::LoadPinLost { cable: index("cable", cable)?, time }
+            }
+            FaultSpec::LoadPinStuck { time, cable } => {
+                Fault::LoadPinStuck { cable: index("cable", cable)?, time }
+            }
+            FaultSpec::EncoderGlitch { time, axis, duration, counts } => {
+                Fault::EncoderGlitch { axis: index("axis", axis)?, time, duration, counts }
+            }
+            FaultSpec::CableSlack { time, cable, payout } => {
+                Fault::CableSlack { cable: index("cable", cable)?, time, payout }
+            }
+            FaultSpec::DriveFault { time, axis, code } => Fault::DriveFault {
+                axis: index("axis", axis)?,
+                time,
+                code: u16::try_from(code).unwrap_or(u16::MAX),
+            },
+            FaultSpec::ControllerStall { time, duration } => {
+                Fault::ControllerStall { time, duration }
+            }
+        })
+    }
+}
+
+/// `value` must be finite and `>= 0`; the error names `field()`.
+fn at_least_zero(value: f64, field: impl FnOnce() -> String) -> Result<(), ScenarioError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::Value { field: field(), value, reason: "must be finite and >= 0" })
+    }
+}
+
+/// Why a scenario could not be read or used. Each names the field (or the file) at fault.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("scenario {}: cannot be read", .path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not a scenario in TOML (a syntax error, a missing or unknown field, a
+    /// value of the wrong type).
+    #[error("scenario {}", .path.display())]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// What the parser says, with the line.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// The file parses, but a value is out of its range.
+    #[error("scenario {}", .path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        #[source]
+        source: Box<ScenarioError>,
+    },
+    /// Neither a built-in scenario nor a file.
+    #[error("unknown scenario `{spec}`: expected nominal, reduced, payload or a scenario file")]
+    Unknown {
+        /// What was asked for.
+        spec: String,
+    },
+    /// A schema version this build does not read.
+    #[error("format = {found} is not supported (expected {SCENARIO_FORMAT})")]
+    Format {
+        /// The version in the file.
+        found: u32,
+    },
+    /// A number out of its range.
+    #[error("{field} = {value}: {reason}")]
+    Value {
+        /// The field, with its index (`segments[2].duration`).
+        field: String,
+        /// Its value.
+        value: f64,
+        /// What it must satisfy.
+        reason: &'static str,
+    },
+    /// An integer out of its range.
+    #[error("{field} = {value}: {reason}")]
+    Integer {
+        /// The field, with its index (`faults[0].code`).
+        field: String,
+        /// Its value.
+        value: i64,
+        /// What it must satisfy.
+        reason: &'static str,
+    },
+    /// A cable or axis the robot does not have.
+    #[error("{field} = {value} is not in 1..={cables}")]
+    NoSuchCable {
+        /// The field, with its index (`faults[1].cable`).
+        field: String,
+        /// Its value.
+        value: i64,
+        /// The robot's cables.
+        cables: usize,
+    },
+    /// `0 <= tension_min < tension_max` does not hold.
+    #[error("tension limits [{min}, {max}] must satisfy 0 <= tension_min < tension_max")]
+    TensionLimits {
+        /// `tension_min`.
+        min: f64,
+        /// `tension_max`.
+        max: f64,
+    },
+    /// A pose with the wrong number of values.
+    #[error("{field} has {found} values, {of} has {expected}")]
+    Length {
+        /// The field (`segments[0].to`).
+        field: String,
+        /// Its number of values.
+        found: usize,
+        /// What it must match (`start`, `the robot's pose`).
+        of: &'static str,
+        /// The number of values of that.
+        expected: usize,
+    },
+    /// The path of the segments could not be built.
+    #[error("segments: the path cannot be built")]
+    Path(#[source] KinematicsError),
 }
 
 /// A complete scenario.
@@ -178,23 +482,31 @@ impl Scenario {
         }
     }
 
-    /// Reads a scenario file.
-    pub fn load(path: &FsPath) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let s: Scenario = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        s.check().map_err(|e| format!("{}: {e}", path.display()))?;
+    /// Reads and checks a scenario file.
+    pub fn load(path: &FsPath) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
+        let s: Scenario = toml::from_str(&text)
+            .map_err(|source| ScenarioError::Syntax { path: path.to_path_buf(), source })?;
+        s.check().map_err(|e| ScenarioError::Invalid {
+            path: path.to_path_buf(),
+            source: Box::new(e),
+        })?;
         Ok(s)
     }
 
     /// A built-in name or a file path.
-    pub fn from_spec(spec: &str) -> Result<Self, String> {
+    pub fn from_spec(spec: &str) -> Result<Self, ScenarioError> {
         match Scenario::builtin(spec) {
             Some(s) => Ok(s),
             None if FsPath::new(spec).exists() => Scenario::load(FsPath::new(spec)),
-            None => Err(format!(
-                "unknown scenario `{spec}`: expected nominal, reduced, payload or a scenario file"
-            )),
+            None => Err(ScenarioError::Unknown { spec: spec.to_string() }),
         }
+    }
+
+    /// The plant's faults of the scenario on a robot with `cables` cables.
+    pub fn plant_faults(&self, cables: usize) -> Result<Vec<Fault>, ScenarioError> {
+        self.faults.iter().enumerate().map(|(k, f)| f.to_fault(k, cables)).collect()
     }
 
     /// The full duration (s).
@@ -211,59 +523,72 @@ impl Scenario {
         self.quick_end.unwrap_or(self.initial_dwell + first).min(self.duration())
     }
 
-    /// Checks the numbers a run relies on; the message names the field.
-    pub fn check(&self) -> Result<(), String> {
+    /// Checks the numbers a run relies on; the error names the field.
+    pub fn check(&self) -> Result<(), ScenarioError> {
         if self.format != SCENARIO_FORMAT {
-            return Err(format!("format = {} is not supported (expected 1)", self.format));
+            return Err(ScenarioError::Format { found: self.format });
         }
-        let finite = |v: f64, f: &str| {
-            if v.is_finite() { Ok(()) } else { Err(format!("{f} = {v} is not finite")) }
+        let finite = |v: f64, field: &dyn Fn() -> String| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(ScenarioError::Value { field: field(), value: v, reason: "must be finite" })
+            }
         };
-        finite(self.tension_min, "tension_min")?;
-        finite(self.tension_max, "tension_max")?;
+        finite(self.tension_min, &|| "tension_min".into())?;
+        finite(self.tension_max, &|| "tension_max".into())?;
         if self.tension_min < 0.0 || self.tension_min >= self.tension_max {
-            return Err(format!(
-                "tension limits [{}, {}] must satisfy 0 <= tension_min < tension_max",
-                self.tension_min, self.tension_max
-            ));
+            return Err(ScenarioError::TensionLimits {
+                min: self.tension_min,
+                max: self.tension_max,
+            });
         }
         for (i, v) in self.start.iter().enumerate() {
-            finite(*v, &format!("start[{i}]"))?;
+            finite(*v, &|| format!("start[{i}]"))?;
         }
-        if self.initial_dwell < 0.0 || !self.initial_dwell.is_finite() {
-            return Err(format!("initial_dwell = {} must be >= 0", self.initial_dwell));
-        }
+        at_least_zero(self.initial_dwell, || "initial_dwell".into())?;
         for (k, s) in self.segments.iter().enumerate() {
             if s.to.len() != self.start.len() {
-                return Err(format!(
-                    "segments[{k}].to has {} values, start has {}",
-                    s.to.len(),
-                    self.start.len()
-                ));
+                return Err(ScenarioError::Length {
+                    field: format!("segments[{k}].to"),
+                    found: s.to.len(),
+                    of: "start",
+                    expected: self.start.len(),
+                });
             }
             for (i, v) in s.to.iter().enumerate() {
-                finite(*v, &format!("segments[{k}].to[{i}]"))?;
+                finite(*v, &|| format!("segments[{k}].to[{i}]"))?;
             }
             if !(s.duration > 0.0 && s.duration.is_finite()) {
-                return Err(format!("segments[{k}].duration = {} must be > 0", s.duration));
+                return Err(ScenarioError::Value {
+                    field: format!("segments[{k}].duration"),
+                    value: s.duration,
+                    reason: "must be finite and > 0",
+                });
             }
-            if !(s.dwell >= 0.0 && s.dwell.is_finite()) {
-                return Err(format!("segments[{k}].dwell = {} must be >= 0", s.dwell));
-            }
+            at_least_zero(s.dwell, || format!("segments[{k}].dwell"))?;
         }
         for (k, p) in self.payloads.iter().enumerate() {
-            finite(p.time, &format!("payloads[{k}].time"))?;
+            finite(p.time, &|| format!("payloads[{k}].time"))?;
             if !(p.mass > 0.0 && p.mass.is_finite()) {
-                return Err(format!("payloads[{k}].mass = {} must be > 0", p.mass));
+                return Err(ScenarioError::Value {
+                    field: format!("payloads[{k}].mass"),
+                    value: p.mass,
+                    reason: "must be finite and > 0",
+                });
             }
         }
         for (k, f) in self.faults.iter().enumerate() {
-            finite(f.time, &format!("faults[{k}].time"))?;
+            f.check(k)?;
         }
         if let Some(q) = self.quick_end
             && !(q > 0.0 && q.is_finite())
         {
-            return Err(format!("quick_end = {q} must be > 0"));
+            return Err(ScenarioError::Value {
+                field: "quick_end".into(),
+                value: q,
+                reason: "must be finite and > 0",
+            });
         }
         Ok(())
     }

@@ -5,6 +5,7 @@ use cdpr_hw::RunSummary;
 use cdpr_model::presets;
 use cdpr_sim::Scenario;
 use cdpr_sim::experiments::{ControllerKind, ExperimentSettings, RunReport, run_fixed};
+use cdpr_sim::scenario::ScenarioError;
 use proptest::prelude::*;
 
 /// A `--quick` run of a built-in scenario on HRPCable.
@@ -89,8 +90,10 @@ fn scenario_files_round_trip_and_reject_bad_numbers() {
     assert_eq!(Scenario::load(&path).unwrap(), s);
     std::fs::write(&path, text.replace("tension_max = 400.0", "tension_max = 50.0")).unwrap();
     let err = Scenario::load(&path).unwrap_err();
-    assert!(err.contains("tension_min < tension_max"), "{err}");
-    assert!(Scenario::from_spec("no-such-scenario").unwrap_err().contains("unknown scenario"));
+    let ScenarioError::Invalid { source, .. } = &err else { panic!("{err:?}") };
+    assert!(source.to_string().contains("tension_min < tension_max"), "{source}");
+    let unknown = Scenario::from_spec("no-such-scenario").unwrap_err();
+    assert!(unknown.to_string().contains("unknown scenario"), "{unknown}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -29,7 +29,7 @@ pub struct SimulateArgs {
 /// Runs `cdpr simulate`.
 pub fn run(args: &SimulateArgs) -> CmdResult {
     let model = super::model::load_robot(&args.robot)?;
-    let scenario = Scenario::from_spec(&args.scenario)?;
+    let scenario = Scenario::from_spec(&args.scenario).map_err(|e| experiments::error_chain(&e))?;
     let controllers = args.controller.kinds();
     let options = args.run.options();
     let outcome = experiments::run_experiments(

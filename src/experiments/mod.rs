@@ -196,6 +196,18 @@ pub fn write_run_figures<const N: usize, const M: usize>(
     Ok(vec![pose_path, tension_path])
 }
 
+/// An error and its sources, each once: `outer: cause: root cause`.
+pub fn error_chain(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut source = error.source();
+    while let Some(e) = source {
+        text.push_str(": ");
+        text.push_str(&e.to_string());
+        source = e.source();
+    }
+    text
+}
+
 /// What [`run_experiments`] produced.
 #[derive(Debug, Clone)]
 pub struct Outcome {
@@ -275,7 +287,8 @@ fn run_and_plot<const N: usize, const M: usize>(
     dir: &FsPath,
     pattern: MotionPattern,
 ) -> Result<(RunReport, Vec<PathBuf>, PathTrace), String> {
-    let (report, summary) = run_fixed::<N, M>(robot.model(), scenario, controller, options)?;
+    let (report, summary) = run_fixed::<N, M>(robot.model(), scenario, controller, options)
+        .map_err(|e| error_chain(&e))?;
     let figs = write_run_figures(dir, &report, &summary, pattern)?;
     let (ix, iz) = match pattern {
         MotionPattern::Planar => (0, 1),

@@ -209,6 +209,15 @@ impl<const N: usize> Schedule<N> {
                     let axis = check_index("plant.faults.axis", axis)?;
                     let time = check_time("plant.faults.time", time)?;
                     let duration = non_negative("plant.faults.duration", duration)?;
+                    // Bounded so that overlapping glitches cannot overflow the offset.
+                    if counts.unsigned_abs() > i32::MAX as u64 {
+                        return Err(HwError::InvalidSetting {
+                            field: "plant.faults.counts",
+                            value: counts as f64,
+                            reason: "must be within +-(2^31 - 1)",
+                        }
+                        .into());
+                    }
                     actions.push((time, Action::Glitch(axis, counts)));
                     actions.push((time + duration, Action::Glitch(axis, -counts)));
                 }
@@ -334,6 +343,10 @@ mod tests {
             (
                 Fault::EncoderGlitch { axis: 0, time: 0.0, duration: f64::NAN, counts: 1 },
                 "plant.faults.duration",
+            ),
+            (
+                Fault::EncoderGlitch { axis: 0, time: 0.0, duration: 0.1, counts: i64::MIN },
+                "plant.faults.counts",
             ),
         ];
         for (fault, name) in cases {
