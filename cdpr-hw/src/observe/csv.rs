@@ -86,13 +86,16 @@ pub struct CsvFinished<W> {
     pub dropped: u64,
 }
 
-/// Writes the logged records as CSV on a writer thread. See the module docs.
-pub struct CsvObserver<const N: usize, const M: usize, W: Write + Send + 'static = std::fs::File> {
+/// The file a [`CsvObserver::create`] writes.
+pub type CsvFile = std::io::BufWriter<std::fs::File>;
+
+/// Writes the logged records as CSV on a writer thread, into `W`. See the module docs.
+pub struct CsvObserver<const N: usize, const M: usize, W: Write + Send + 'static = CsvFile> {
     exchange: Arc<Exchange<Record<N, M>>>,
     current: Option<Vec<Record<N, M>>>,
     backpressure: Backpressure,
     dropped: u64,
-    writer: Option<JoinHandle<Written<std::io::BufWriter<W>>>>,
+    writer: Option<JoinHandle<Written<W>>>,
 }
 
 impl<const N: usize, const M: usize, W: Write + Send + 'static> core::fmt::Debug
@@ -108,17 +111,19 @@ impl<const N: usize, const M: usize, W: Write + Send + 'static> core::fmt::Debug
 
 impl<const N: usize, const M: usize> CsvObserver<N, M> {
     /// Creates (truncates) `path` and its parent directories, writes the header, and starts
-    /// the writer thread.
+    /// the writer thread, which writes through a buffer of [`CSV_BUFFER`] bytes.
     pub fn create(path: &Path, pattern: MotionPattern, backpressure: Backpressure) -> Result<Self> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)?;
         }
-        Self::new(std::fs::File::create(path)?, pattern, backpressure)
+        let file = std::io::BufWriter::with_capacity(CSV_BUFFER, std::fs::File::create(path)?);
+        Self::new(file, pattern, backpressure)
     }
 }
 
 impl<const N: usize, const M: usize, W: Write + Send + 'static> CsvObserver<N, M, W> {
-    /// A log on `out` with the default buffers.
+    /// A log on `out` (unbuffered: the writer thread writes each row into it) with the
+    /// default buffers of records.
     pub fn new(out: W, pattern: MotionPattern, backpressure: Backpressure) -> Result<Self> {
         Self::with_buffers(out, pattern, backpressure, CSV_BATCH, CSV_BATCHES)
     }
@@ -136,7 +141,7 @@ impl<const N: usize, const M: usize, W: Write + Send + 'static> CsvObserver<N, M
                 return Err(HwError::InvalidSetting { field, value: 0.0, reason: "must be >= 1" });
             }
         }
-        let log = CsvLog::new(std::io::BufWriter::with_capacity(CSV_BUFFER, out), pattern, M)?;
+        let log = CsvLog::new(out, pattern, M)?;
         let mut empty: Vec<Vec<Record<N, M>>> = Vec::with_capacity(batches);
         empty.extend((1..batches).map(|_| Vec::with_capacity(batch)));
         let exchange = Arc::new(Exchange {
@@ -197,11 +202,10 @@ impl<const N: usize, const M: usize, W: Write + Send + 'static> CsvObserver<N, M
     /// panicked.
     pub fn finish(mut self) -> Result<CsvFinished<W>> {
         let (written, rows) = self.close().ok_or(HwError::LogWriterPanicked)?;
-        let writer = written?.into_inner().map_err(|e| HwError::Log(e.into_error()))?;
-        Ok(CsvFinished { writer, rows, dropped: self.dropped })
+        Ok(CsvFinished { writer: written?, rows, dropped: self.dropped })
     }
 
-    fn close(&mut self) -> Option<Written<std::io::BufWriter<W>>> {
+    fn close(&mut self) -> Option<Written<W>> {
         let handle = self.writer.take()?;
         {
             let mut queues = lock(&self.exchange.queues);

@@ -12,7 +12,7 @@
 mod csv;
 mod stats;
 
-pub use csv::{Backpressure, CSV_BATCH, CSV_BATCHES, CsvFinished, CsvObserver};
+pub use csv::{Backpressure, CSV_BATCH, CSV_BATCHES, CsvFile, CsvFinished, CsvObserver};
 pub use stats::{ControllerTimeStats, Extremes, RunSummary, Statistics, TrackingStats};
 
 use crate::log::Record;

@@ -2,14 +2,12 @@
 //! the limits reaches the drives: tension set-points within [tau_min, tau_max], motor
 //! velocities finite, within the speed limit and within the acceleration limit.
 
-mod common;
-
+use crate::common::*;
 use cdpr_hw::{
     AccelerationLimiter, Backend, DriveFault, DriveFeedback, ManualClock, Observers, Runner,
     RunnerSettings, TensionReading, TensionSensors, VelocityLimiter, WinchDrives,
 };
 use cdpr_sim::{GroundTruth, PlantSettings, SimPlant, TruthSource, run_with_truth};
-use common::*;
 use nalgebra::SVector;
 use proptest::prelude::*;
 

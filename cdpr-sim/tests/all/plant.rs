@@ -1,14 +1,12 @@
 //! The simulated plant against independent truths: energy conservation, the stiffness
 //! of the cables, cdpr-model's forward dynamics, closed-form motor responses.
 
-mod common;
-
+use crate::common::*;
 use cdpr_hw::{TensionSensors, WinchDrives};
 use cdpr_model::{Robot, RobotModel};
 use cdpr_sim::{
     EncoderSettings, Fault, Payload, PlantEvent, PlantSettings, SimPlant, resting_tensions,
 };
-use common::*;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// `dl/dx` by central differences of cdpr-model's lengths (independent of W).

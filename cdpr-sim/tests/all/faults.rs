@@ -1,8 +1,7 @@
 //! Every injected fault trips the supervisor with the right reason, the safe state holds,
 //! and nothing goes out until an explicit reset.
 
-mod common;
-
+use crate::common::*;
 use cdpr_hw::{
     ConstantTensions, ManualClock, Recorder, RunSettings, RunSummary, Runner, RunnerSettings,
     Signal, TripReason,
@@ -12,7 +11,6 @@ use cdpr_sim::{
     Fault, PlantEvent, PlantSettings, ReplayBackend, SimPlant, SimulationSettings,
     StallingController, Timing, run_with_truth, simulate,
 };
-use common::*;
 
 fn run<C: Controller<6, 8>>(
     faults: Vec<Fault>,

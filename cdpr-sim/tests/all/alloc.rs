@@ -1,8 +1,7 @@
 //! The per-tick path allocates nothing after construction: plant steps, events, faults,
 //! estimation, supervisor, tension loop, controller, CSV log.
 
-mod common;
-
+use crate::common::*;
 use cdpr_hw::{ConstantTensions, CsvLog, ManualClock, Observers, Runner, RunnerSettings};
 use cdpr_kinematics::control::Controller;
 use cdpr_kinematics::trajectory::Path;
@@ -12,7 +11,6 @@ use cdpr_sim::{
     Fault, Payload, PlantEvent, PlantSettings, SimulationSettings, StallingController,
     run_with_truth, sim_backend,
 };
-use common::*;
 use nalgebra::{Matrix3, Vector3};
 
 fn scenario() -> SimulationSettings<6, 8> {

@@ -1,8 +1,7 @@
 //! The runner with the simulated plant: tuning, estimation, determinism, replay, real-time
 //! bookkeeping, and the MPC in the loop.
 
-mod common;
-
+use crate::common::*;
 use cdpr_hw::tension::TUNED_SETTLING_TIME;
 use cdpr_hw::{
     ConstantTensions, EstimatorSettings, ManualClock, PoseEstimator, RunMode, RunSettings, Runner,
@@ -16,7 +15,6 @@ use cdpr_mpc::Mpc;
 use cdpr_sim::{
     EncoderSettings, PlantSettings, ReplayBackend, SimPlant, SimulationSettings, Timing, simulate,
 };
-use common::*;
 use nalgebra::SMatrix;
 
 fn temp(name: &str) -> std::path::PathBuf {
