@@ -12,9 +12,10 @@ use std::path::PathBuf;
 
 use cdpr_hw::RunSummary;
 
-use crate::plant::{Fault, Payload, PlantConfig, PlantEvent};
-use crate::scenario::Scenario;
-use crate::simulate::{Simulation, simulate};
+use crate::error::{Result, SimError};
+use crate::plant::{Payload, PlantEvent, PlantSettings};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::simulate::{SimulationSettings, simulate};
 
 /// Which controller closes the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,9 +36,10 @@ impl ControllerKind {
     }
 }
 
-/// Options shared by every run.
-#[derive(Debug, Clone)]
-pub struct RunOptions {
+/// Settings shared by every run of an experiment.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct ExperimentSettings {
     /// MPC prediction horizon (the paper's 6 when `None`).
     pub hp: Option<usize>,
     /// MPC control horizon (the paper's 3 when `None`).
@@ -52,9 +54,43 @@ pub struct RunOptions {
     pub out_dir: Option<PathBuf>,
 }
 
-impl Default for RunOptions {
+impl Default for ExperimentSettings {
+    /// The paper's horizons and sampling time, seed 1, full runs, nothing written.
     fn default() -> Self {
-        RunOptions { hp: None, hc: None, dt: None, seed: 1, quick: false, out_dir: None }
+        ExperimentSettings { hp: None, hc: None, dt: None, seed: 1, quick: false, out_dir: None }
+    }
+}
+
+impl ExperimentSettings {
+    /// Sets the MPC prediction horizon (`None`: the paper's 6).
+    pub fn hp(mut self, hp: Option<usize>) -> Self {
+        self.hp = hp;
+        self
+    }
+    /// Sets the MPC control horizon (`None`: the paper's 3).
+    pub fn hc(mut self, hc: Option<usize>) -> Self {
+        self.hc = hc;
+        self
+    }
+    /// Sets the controller sampling time (s; `None`: 10 ms).
+    pub fn dt(mut self, dt: Option<f64>) -> Self {
+        self.dt = dt;
+        self
+    }
+    /// Sets the seed of the sensor noise.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// Whether to run the shorter versions (the scenario's `quick_end`).
+    pub fn quick(mut self, quick: bool) -> Self {
+        self.quick = quick;
+        self
+    }
+    /// Sets where the CSV logs and figures go (`None`: nothing is written).
+    pub fn out_dir(mut self, dir: Option<PathBuf>) -> Self {
+        self.out_dir = dir;
+        self
     }
 }
 
@@ -120,12 +156,17 @@ pub struct RunReport {
 }
 
 /// The pose vector of `values`, checked against the robot's dof.
-fn pose_vector<const N: usize>(values: &[f64], field: &str) -> Result<SVector<f64, N>, String> {
+fn pose_vector<const N: usize>(
+    values: &[f64],
+    field: impl FnOnce() -> String,
+) -> Result<SVector<f64, N>, ScenarioError> {
     if values.len() != N {
-        return Err(format!(
-            "{field} has {} values, the robot has {N} degrees of freedom",
-            values.len()
-        ));
+        return Err(ScenarioError::Length {
+            field: field(),
+            found: values.len(),
+            of: "the robot's pose",
+            expected: N,
+        });
     }
     Ok(SVector::from_column_slice(values))
 }
@@ -134,58 +175,20 @@ fn pose_vector<const N: usize>(values: &[f64], field: &str) -> Result<SVector<f6
 pub fn build_path<const N: usize>(
     pattern: MotionPattern,
     scenario: &Scenario,
-) -> Result<Path<N>, String> {
-    let mut builder = Path::builder(pattern, pose_vector::<N>(&scenario.start, "start")?)
+) -> Result<Path<N>, ScenarioError> {
+    let mut builder = Path::builder(pattern, pose_vector::<N>(&scenario.start, || "start".into())?)
         .dwell(scenario.initial_dwell);
     for (k, s) in scenario.segments.iter().enumerate() {
-        builder = builder
-            .segment(pose_vector::<N>(&s.to, &format!("segments[{k}].to"))?, s.duration)
-            .dwell(s.dwell);
+        let to = pose_vector::<N>(&s.to, || format!("segments[{k}].to"))?;
+        builder = builder.segment(to, s.duration).dwell(s.dwell);
     }
-    builder.build().map_err(|e| e.to_string())
-}
-
-fn faults_of(scenario: &Scenario, m: usize) -> Result<Vec<Fault>, String> {
-    let mut out = Vec::new();
-    for (k, f) in scenario.faults.iter().enumerate() {
-        let index = || -> Result<usize, String> {
-            match f.cable {
-                Some(c) if (1..=m).contains(&c) => Ok(c - 1),
-                Some(c) => Err(format!("faults[{k}].cable = {c} is not in 1..={m}")),
-                None => Err(format!("faults[{k}] ({}) needs `cable`", f.kind)),
-            }
-        };
-        let duration = f.duration.unwrap_or(0.1);
-        out.push(match f.kind.as_str() {
-            "load_pin_lost" => Fault::LoadPinLost { cable: index()?, time: f.time },
-            "load_pin_stuck" => Fault::LoadPinStuck { cable: index()?, time: f.time },
-            "encoder_glitch" => Fault::EncoderGlitch {
-                axis: index()?,
-                time: f.time,
-                duration,
-                counts: f.amount.unwrap_or(1000.0) as i64,
-            },
-            "cable_slack" => Fault::CableSlack {
-                cable: index()?,
-                time: f.time,
-                payout: f.amount.unwrap_or(0.05),
-            },
-            "drive_fault" => Fault::DriveFault {
-                axis: index()?,
-                time: f.time,
-                code: f.amount.unwrap_or(0x7500 as f64) as u16,
-            },
-            "controller_stall" => Fault::ControllerStall { time: f.time, duration },
-            other => return Err(format!("faults[{k}].kind = `{other}` is not a known fault")),
-        });
-    }
-    Ok(out)
+    builder.build().map_err(ScenarioError::Path)
 }
 
 /// MPC settings for any robot: the paper's weights, projected on the pattern's rows.
 fn mpc_settings<const N: usize, const M: usize>(
     pattern: MotionPattern,
-    options: &RunOptions,
+    options: &ExperimentSettings,
     scenario: &Scenario,
 ) -> MpcSettings<N, M> {
     let paper = MpcSettings::<6, M>::paper();
@@ -210,18 +213,17 @@ pub fn run_fixed<const N: usize, const M: usize>(
     model: &RobotModel,
     scenario: &Scenario,
     controller: ControllerKind,
-    options: &RunOptions,
-) -> Result<(RunReport, RunSummary<N, M>), String> {
+    options: &ExperimentSettings,
+) -> Result<(RunReport, RunSummary<N, M>)> {
     scenario.check()?;
     let mut model = model.clone();
     model.set_tension_limits(scenario.tension_min, scenario.tension_max);
-    let robot = Robot::<N, M>::new(model.clone()).map_err(|e| e.to_string())?;
+    let robot = Robot::<N, M>::new(model.clone())?;
     let pattern = model.motion_pattern;
     let path = build_path::<N>(pattern, scenario)?;
-    let start = pose_vector::<N>(&scenario.start, "start")?;
+    let start = pose_vector::<N>(&scenario.start, || "start".into())?;
 
-    let mut plant = PlantConfig::<N, M>::new(model.clone(), start);
-    plant.seed = options.seed;
+    let mut plant = PlantSettings::<N, M>::new(model.clone(), start).seed(options.seed);
     for p in &scenario.payloads {
         plant.events.push(PlantEvent::Payload(Payload {
             time: p.time,
@@ -230,23 +232,23 @@ pub fn run_fixed<const N: usize, const M: usize>(
             inertia: p.inertia.map_or_else(Matrix3::zeros, |r| Matrix3::from_fn(|i, j| r[i][j])),
         }));
     }
-    plant.faults = faults_of(scenario, M)?;
-    let mut sim = Simulation::new(plant, scenario.run_duration(options.quick));
-    sim.nominal_model = Some(model.clone());
+    plant.faults = scenario.plant_faults(M)?;
+    let mut sim = SimulationSettings::new(plant, scenario.run_duration(options.quick))
+        .nominal_model(model.clone());
     if let Some(dir) = &options.out_dir {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|source| SimError::OutputDir { path: dir.clone(), source })?;
         sim.log_path = Some(dir.join(format!("{}_{}.csv", scenario.name, controller.name())));
     }
 
     let summary = match controller {
         ControllerKind::Mpc => {
-            let mut mpc = Mpc::new(robot, mpc_settings::<N, M>(pattern, options, scenario))
-                .map_err(|e| e.to_string())?;
-            simulate(&sim, &path, &mut mpc).map_err(|e| e.to_string())?
+            let mut mpc = Mpc::new(robot, mpc_settings::<N, M>(pattern, options, scenario))?;
+            simulate(&sim, &path, &mut mpc)?
         }
         ControllerKind::Baseline => {
             let mut baseline = baseline_controller::<N, M>(robot, options)?;
-            simulate(&sim, &path, &mut baseline).map_err(|e| e.to_string())?
+            simulate(&sim, &path, &mut baseline)?
         }
     };
     let report = report_of(scenario, controller, &summary);
@@ -300,11 +302,11 @@ pub fn report_of<const N: usize, const M: usize>(
 /// clamping, at the MPC's sampling time.
 pub fn baseline_controller<const N: usize, const M: usize>(
     robot: Robot<N, M>,
-    options: &RunOptions,
-) -> Result<ComputedTorque<N, M>, String> {
+    options: &ExperimentSettings,
+) -> Result<ComputedTorque<N, M>> {
     let mut settings = ComputedTorqueSettings::<N, M>::default();
     if let Some(dt) = options.dt {
         settings = settings.sampling_time(dt);
     }
-    ComputedTorque::new(robot, settings).map_err(|e| e.to_string())
+    Ok(ComputedTorque::new(robot, settings)?)
 }

@@ -4,12 +4,13 @@
 use cdpr_hw::RunSummary;
 use cdpr_model::presets;
 use cdpr_sim::Scenario;
-use cdpr_sim::experiments::{ControllerKind, RunOptions, RunReport, run_fixed};
+use cdpr_sim::experiments::{ControllerKind, ExperimentSettings, RunReport, run_fixed};
+use cdpr_sim::scenario::ScenarioError;
 use proptest::prelude::*;
 
 /// A `--quick` run of a built-in scenario on HRPCable.
 fn quick_run(scenario: Scenario, controller: ControllerKind) -> (RunReport, RunSummary<6, 8>) {
-    let options = RunOptions { quick: true, ..RunOptions::default() };
+    let options = ExperimentSettings::default().quick(true);
     run_fixed::<6, 8>(&presets::hrpcable(), &scenario, controller, &options).unwrap()
 }
 
@@ -89,8 +90,10 @@ fn scenario_files_round_trip_and_reject_bad_numbers() {
     assert_eq!(Scenario::load(&path).unwrap(), s);
     std::fs::write(&path, text.replace("tension_max = 400.0", "tension_max = 50.0")).unwrap();
     let err = Scenario::load(&path).unwrap_err();
-    assert!(err.contains("tension_min < tension_max"), "{err}");
-    assert!(Scenario::from_spec("no-such-scenario").unwrap_err().contains("unknown scenario"));
+    let ScenarioError::Invalid { source, .. } = &err else { panic!("{err:?}") };
+    assert!(source.to_string().contains("tension_min < tension_max"), "{source}");
+    let unknown = Scenario::from_spec("no-such-scenario").unwrap_err();
+    assert!(unknown.to_string().contains("unknown scenario"), "{unknown}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -125,7 +128,7 @@ proptest! {
         tau_min in 50.0f64..120.0, tau_max in 200.0f64..450.0, seed in 0u64..1000,
     ) {
         let scenario = short_scenario([x, y, z], (tau_min, tau_max));
-        let options = RunOptions { seed, ..RunOptions::default() };
+        let options = ExperimentSettings::default().seed(seed);
         let (r, summary) = run_fixed::<6, 8>(&presets::hrpcable(), &scenario, ControllerKind::Mpc, &options).unwrap();
         for rec in &summary.records {
             for &t in rec.commanded_tensions.iter() {
