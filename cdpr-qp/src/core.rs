@@ -5,7 +5,14 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
-use crate::linalg::{self, Factor, dot};
+use crate::factor::Factor;
+use crate::kernels::backward::solve_upper_in_place;
+use crate::kernels::cholesky::cholesky_mapped;
+use crate::kernels::forward::solve_lower_in_place;
+use crate::kernels::gemv::gemv;
+use crate::kernels::kkt::{KktRows, kkt_measures};
+use crate::kernels::mirror::copy_mirrored;
+use crate::kernels::reduce::{dot, max_abs};
 use crate::types::{BoundState, Kkt, Settings, Solution, Status, WarmStart};
 use crate::{QpError, validate};
 
@@ -215,7 +222,7 @@ impl Core {
         // Row sums of |H| for the tolerances; a NaN or inf makes one of them
         // non-finite, and the first such entry of the caller's lower triangle
         // is reported.
-        linalg::copy_mirrored(&mut self.h, h, n, &mut self.habs);
+        copy_mirrored(&mut self.h, h, n, &mut self.habs);
         if !self.habs[..n].iter().all(|v| v.is_finite()) {
             for j in 0..n {
                 let src = &h[j * n + j..j * n + n];
@@ -374,9 +381,9 @@ impl Core {
         if p == 0 {
             // Then the Lagrangian gradient is the gradient: `res` serves as
             // both, and is read as the gradient where `p = 0`.
-            linalg::gemv(&self.h, n, &self.x, &self.d, &mut self.res);
+            gemv(&self.h, n, &self.x, &self.d, &mut self.res);
         } else {
-            linalg::gemv(&self.h, n, &self.x, &self.d, &mut self.g);
+            gemv(&self.h, n, &self.x, &self.d, &mut self.g);
             self.res[..n].copy_from_slice(&self.g[..n]);
         }
         self.scales();
@@ -411,7 +418,7 @@ impl Core {
     /// hence the rounding error of `g_i`, at O(n) instead of O(n^2).
     fn scales(&mut self) {
         let n = self.n;
-        let xmax = linalg::max_abs(&self.x[..n]);
+        let xmax = max_abs(&self.x[..n]);
         for ((s, ha), d) in self.s[..n].iter_mut().zip(&self.habs[..n]).zip(&self.d[..n]) {
             *s = ha * xmax + d.abs();
         }
@@ -480,12 +487,12 @@ impl Core {
             self.y[c] = self.r[c] + dot(mc, &self.u[..f]);
         }
         if let Err(QpError::NotPositiveDefinite { index, .. }) =
-            linalg::cholesky_mapped(&mut self.schur, p, p, ldp, |k| k, None)
+            cholesky_mapped(&mut self.schur, p, p, ldp, |k| k, None)
         {
             return Err(QpError::RankDeficient { row: index });
         }
-        linalg::solve_lower_in_place(&self.schur, p, ldp, &mut self.y);
-        linalg::solve_upper_in_place(&self.schur, p, ldp, &mut self.y);
+        solve_lower_in_place(&self.schur, p, ldp, &mut self.y);
+        solve_upper_in_place(&self.schur, p, ldp, &mut self.y);
         // step = L^{-T} (M y - u)
         let st = &mut self.step[..f];
         for (t, uk) in st.iter_mut().zip(&self.u[..f]) {
@@ -782,17 +789,16 @@ impl Core {
             z[i] = res[i] * HELD[st] + 0.0;
             wrong[i] = z[i] * WRONG_SIGN[st];
         }
-        let [stationarity, feasibility, complementarity, dual_sign, obj] =
-            linalg::kkt_measures(linalg::KktRows {
-                x: &self.x[..n],
-                lo: &self.lo[..n],
-                hi: &self.hi[..n],
-                res,
-                z,
-                wrong,
-                g,
-                d: &self.d[..n],
-            });
+        let [stationarity, feasibility, complementarity, dual_sign, obj] = kkt_measures(KktRows {
+            x: &self.x[..n],
+            lo: &self.lo[..n],
+            hi: &self.hi[..n],
+            res,
+            z,
+            wrong,
+            g,
+            d: &self.d[..n],
+        });
         let mut kkt = Kkt { stationarity, feasibility, complementarity, dual_sign };
         for k in 0..p {
             kkt.feasibility = kkt.feasibility.max(self.r[k].abs());

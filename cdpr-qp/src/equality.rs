@@ -19,8 +19,8 @@
 //! definite throughout phase 2.
 
 use crate::core::Core;
+use crate::factor::NONE;
 use crate::feasibility::Phase1;
-use crate::linalg::NONE;
 use crate::types::{BoundState, Settings, Solution, Status, WarmStart};
 use crate::{QpError, QpSolver};
 

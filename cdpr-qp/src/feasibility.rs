@@ -22,7 +22,8 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use crate::QpError;
-use crate::linalg::{NONE, dot};
+use crate::factor::NONE;
+use crate::kernels::reduce::dot;
 use crate::validate;
 
 /// Pivots between two re-inversions of the basis matrix.

@@ -147,9 +147,9 @@ mod boxqp;
 mod core;
 mod equality;
 mod error;
+mod factor;
 mod feasibility;
-mod lanes;
-mod linalg;
+mod kernels;
 mod types;
 mod validate;
 
@@ -157,7 +157,7 @@ pub use boxqp::BoxQp;
 pub use equality::EqualityQp;
 pub use error::QpError;
 pub use feasibility::{Certificate, Feasibility, FeasibilityResult};
-pub use linalg::cholesky_in_place;
+pub use kernels::cholesky_in_place;
 pub use types::{BoundState, Kkt, Method, Settings, Solution, Status, WarmStart};
 pub use validate::check_symmetric;
 

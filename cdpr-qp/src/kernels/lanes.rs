@@ -1,6 +1,6 @@
 //! The vector width of the dense kernels, chosen at run time.
 //!
-//! Every kernel in [`linalg`](crate::linalg) is written once, generic over
+//! Every kernel in [`kernels`](crate::kernels) is written once, generic over
 //! [`Lanes`], and entered through [`dispatch!`]: on an x86-64 CPU with
 //! AVX2 and FMA (nearly every one since 2013) it runs on [`Quads`], four
 //! rows per register and fused multiply-adds, compiled for those features
@@ -295,14 +295,14 @@ macro_rules! dispatch {
             Some(v3) => v3.vectorize(
                 #[inline(always)]
                 || {
-                    let $l = $crate::lanes::Quads(v3);
+                    let $l = $crate::kernels::lanes::Quads(v3);
                     $body
                 },
             ),
             #[cfg(not(target_arch = "x86_64"))]
             Some(never) => match never {},
             None => {
-                let $l = $crate::lanes::Pairs;
+                let $l = $crate::kernels::lanes::Pairs;
                 $body
             }
         }
