@@ -25,7 +25,7 @@ proptest! {
         min in 0.0f64..150.0,
         span in prop::sample::select(vec![10.0, 100.0, 160.0, 250.0]),
         tau_prev in prop::array::uniform8(-100.0f64..600.0),
-        method in prop::sample::select(vec![Method::ActiveSet, Method::Paper]),
+        method in prop::sample::select(vec![Method::ActiveSet, Method::PrimalDualActiveSet]),
         horizons in prop::sample::select(vec![(6usize, 3usize), (6, 6), (10, 2)]),
     ) {
         let max = if span == 160.0 { 260.0 } else { (min + span).min(400.0) };
@@ -220,9 +220,11 @@ fn invalid_settings_are_typed_errors() {
 /// 1000 closed-loop steps allocate nothing (construction and the first window excluded).
 #[test]
 fn steps_do_not_allocate() {
-    for &(hp, hc, method) in
-        &[(6, 3, Method::ActiveSet), (20, 5, Method::Paper), (50, 10, Method::ActiveSet)]
-    {
+    for &(hp, hc, method) in &[
+        (6, 3, Method::ActiveSet),
+        (20, 5, Method::PrimalDualActiveSet),
+        (50, 10, Method::ActiveSet),
+    ] {
         let robot = hrpcable_limits(100.0, 260.0);
         let mut mpc =
             Mpc::new(robot.clone(), MpcSettings::paper().horizons(hp, hc).qp_method(method))

@@ -83,8 +83,8 @@ impl QpSolver for BoxQp {
         let c = &mut self.core;
         c.start(warm)?;
         c.sync_factor()?;
-        let paper = c.settings.method == Method::Paper;
-        c.solve_prepared(0, paper)
+        let pdas = c.settings.method == Method::PrimalDualActiveSet;
+        c.solve_prepared(0, pdas)
     }
 
     crate::core::forward_to_core!();

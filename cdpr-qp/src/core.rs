@@ -1,6 +1,7 @@
 //! The primal active-set engine shared by [`BoxQp`](crate::BoxQp) (`p = 0`)
 //! and [`EqualityQp`](crate::EqualityQp) (`p > 0`), and the paper's block
-//! method. See the crate documentation for the algorithm and its rules.
+//! method, the primal-dual active set. See the crate documentation for the
+//! algorithm and its rules.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -60,7 +61,8 @@ const WRONG_SIGN: [f64; 4] = {
     t
 };
 
-/// Length of the working-set history used to detect cycling of the paper's method.
+/// Length of the working-set history used to detect cycling of the
+/// primal-dual active set.
 const HISTORY: usize = 32;
 
 /// Sets `(x, state)` from the guesses `(state, x)` of each variable `i`,
@@ -684,7 +686,7 @@ impl Core {
         }
     }
 
-    // --------------------------------------------------------------- paper
+    // ------------------------------------------------ primal-dual active set
 
     fn state_hash(&self) -> u64 {
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -701,13 +703,17 @@ impl Core {
         h
     }
 
-    /// The paper's block method (appendix, eq. 12-13). Returns `None` when it
-    /// cycles (a working set repeats) or exhausts its budget, leaving `x`
-    /// clamped into the bounds and `state` as the last working set.
-    pub(crate) fn paper(&mut self, iters: &mut usize) -> Result<Option<Status>, QpError> {
+    /// The paper's block method (appendix, eq. 12-13), the primal-dual
+    /// active set. Returns `None` when it cycles (a working set repeats) or
+    /// exhausts its budget, leaving `x` clamped into the bounds and `state`
+    /// as the last working set.
+    pub(crate) fn primal_dual_active_set(
+        &mut self,
+        iters: &mut usize,
+    ) -> Result<Option<Status>, QpError> {
         let n = self.n;
         let tk = self.tol_k();
-        for seen in 0..self.settings.paper_max_iter {
+        for seen in 0..self.settings.pdas_max_iter {
             // The factor of this working set, with the gradient refreshed
             // first; then the free-block solve (eq. 12) with iterative
             // refinement.
@@ -820,12 +826,12 @@ impl Core {
     pub(crate) fn solve_prepared(
         &mut self,
         mut iters: usize,
-        use_paper: bool,
+        use_pdas: bool,
     ) -> Result<&Solution, QpError> {
         let budget = self.settings.iter_budget(self.n) + iters;
         let mut fell_back = false;
-        if use_paper {
-            if let Some(st) = self.paper(&mut iters)? {
+        if use_pdas {
+            if let Some(st) = self.primal_dual_active_set(&mut iters)? {
                 self.finish(st, iters, false);
                 return Ok(&self.sol);
             }

@@ -114,16 +114,22 @@
 //! anything), and at these sizes their mispredictions cost more than the
 //! work around them.
 //!
-//! # The paper's method ([`Method::Paper`])
+//! # The paper's method: primal-dual active set ([`Method::PrimalDualActiveSet`])
 //!
-//! The block method of the paper's appendix (eq. 12-13): solve the free
-//! block, saturate *every* violated bound and release *every* bound whose
-//! gradient has the wrong sign at once, repeat. It is the primal-dual active
-//! set / Newton-min iteration, fast when `H` is close to an M-matrix, but it
-//! can cycle otherwise: on the 3 x 3 example of
+//! The block method of the paper's appendix (Santos, Chemori, Gouttefarde,
+//! ICRA 2020, eq. 12-13): solve the free block, saturate *every* violated
+//! bound and release *every* bound whose gradient has the wrong sign at
+//! once, repeat. That is the primal-dual active set strategy of
+//! Hintermüller, Ito and Kunisch (SIAM J. Optim. 13(3), 2002), studied for
+//! box constraints by Kunisch and Rendl (SIAM J. Optim. 14(1), 2003): the
+//! next working set holds the free variables that violate a bound and the
+//! held ones whose multiplier has the right sign, all decided from the same
+//! iterate, which makes it a semismooth Newton method on the
+//! complementarity conditions. It is fast when `H` is close to an M-matrix,
+//! but it can cycle otherwise: on the 3 x 3 example of
 //! `tests/paper.rs` (`H = B^T B + 0.01 I`, kappa = 8.5e2, mixed-sign
 //! off-diagonals) it cycles through `{} -> {x0} -> {x0, x1, x2} -> {x2} -> {x0}`. A
-//! repeated working set (or [`Settings::paper_max_iter`]) is detected, and
+//! repeated working set (or [`Settings::pdas_max_iter`]) is detected, and
 //! the solve falls back to the active-set method from the last iterate
 //! clamped into the bounds, with [`Solution::fell_back`] set.
 //!

@@ -10,20 +10,22 @@ pub enum Method {
     /// bound enters or leaves per iteration, finite termination.
     #[default]
     ActiveSet,
-    /// The paper's block method (appendix, eq. 12-13): free-block solve, then
-    /// saturate every violated bound and release every bound whose gradient
-    /// has the wrong sign, all at once. It can cycle; when it does the solver
-    /// falls back to [`Method::ActiveSet`] and sets
+    /// The paper's block method (Santos, Chemori, Gouttefarde, ICRA 2020,
+    /// appendix, eq. 12-13), the primal-dual active set strategy
+    /// (Hintermüller, Ito, Kunisch 2002; Kunisch, Rendl 2003): free-block
+    /// solve, then saturate every violated bound and release every bound
+    /// whose gradient has the wrong sign, all at once. It can cycle; when it
+    /// does the solver falls back to [`Method::ActiveSet`] and sets
     /// [`Solution::fell_back`]. Only meaningful for box QPs: the equality
     /// solver always uses the active-set method.
-    Paper,
+    PrimalDualActiveSet,
 }
 
 /// Solver settings. Build with [`Settings::default`] and the builder methods.
 ///
 /// ```
 /// use cdpr_qp::{Method, Settings};
-/// let s = Settings::default().method(Method::Paper).max_iter(200);
+/// let s = Settings::default().method(Method::PrimalDualActiveSet).max_iter(200);
 /// assert_eq!(s.max_iter, 200);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,9 +43,10 @@ pub struct Settings {
     /// (plus `|A^T| |y|`) bounds the rounding error of that very quantity.
     /// Default 4.
     pub tol_factor: f64,
-    /// Iteration budget of [`Method::Paper`] before it is declared cycling
-    /// (default 50). A repeated working set is detected earlier.
-    pub paper_max_iter: usize,
+    /// Iteration budget of [`Method::PrimalDualActiveSet`] before it is
+    /// declared cycling (default 50). A repeated working set is detected
+    /// earlier.
+    pub pdas_max_iter: usize,
     /// Relative tolerance on the phase-1 infeasibility (sum of artificial
     /// variables over the row scales) under which `A x = b` counts as
     /// satisfied. Default `1e-9`.
@@ -57,7 +60,7 @@ impl Default for Settings {
             max_iter: 0,
             max_refine: 3,
             tol_factor: 4.0,
-            paper_max_iter: 50,
+            pdas_max_iter: 50,
             feas_tol: 1e-9,
         }
     }
@@ -84,9 +87,9 @@ impl Settings {
         self.tol_factor = c;
         self
     }
-    /// Sets [`Settings::paper_max_iter`].
-    pub fn paper_max_iter(mut self, k: usize) -> Self {
-        self.paper_max_iter = k;
+    /// Sets [`Settings::pdas_max_iter`].
+    pub fn pdas_max_iter(mut self, k: usize) -> Self {
+        self.pdas_max_iter = k;
         self
     }
     /// Sets [`Settings::feas_tol`].
@@ -248,7 +251,8 @@ impl Solution {
     pub fn iterations(&self) -> usize {
         self.iterations
     }
-    /// Whether [`Method::Paper`] cycled and the active-set method finished.
+    /// Whether [`Method::PrimalDualActiveSet`] cycled and the active-set
+    /// method finished.
     pub fn fell_back(&self) -> bool {
         self.fell_back
     }

@@ -14,7 +14,8 @@ fn box_solves_do_not_allocate() {
     let problems: Vec<_> = (0..5).map(|_| cdpr_problem(4, 1e6, &mut rng)).collect();
     let small = cdpr_problem(2, 1e4, &mut rng);
     let mut qp = BoxQp::new(64);
-    let mut paper = BoxQp::with_settings(64, Settings::default().method(Method::Paper));
+    let mut paper =
+        BoxQp::with_settings(64, Settings::default().method(Method::PrimalDualActiveSet));
     let cyc_h = [18.01, 13.0, -13.0, 13.0, 10.01, -11.0, -13.0, -11.0, 14.01];
     let free = [BoundState::Free; 3];
     let info = allocation_counter::measure(|| {

@@ -271,7 +271,9 @@ fn fixed_variables() {
 fn empty_problem() {
     // n = 0 (a solver of capacity 0, and one of capacity 3 given no variables): an
     // optimal empty answer, with the other methods and a warm re-solve too.
-    for (capacity, method) in [(0, Method::ActiveSet), (3, Method::ActiveSet), (0, Method::Paper)] {
+    for (capacity, method) in
+        [(0, Method::ActiveSet), (3, Method::ActiveSet), (0, Method::PrimalDualActiveSet)]
+    {
         let mut qp = BoxQp::with_settings(capacity, Settings::default().method(method));
         let sol = qp.solve(&[], &[], &[], &[], WarmStart::Cold).unwrap();
         assert_eq!(sol.status(), Status::Optimal);

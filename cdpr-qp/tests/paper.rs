@@ -88,7 +88,7 @@ fn kappa_of_example() {
 fn paper_falls_back_and_is_right() {
     let lo = [0.0; 3];
     let hi = [f64::INFINITY; 3];
-    let mut qp = BoxQp::with_settings(3, Settings::default().method(Method::Paper));
+    let mut qp = BoxQp::with_settings(3, Settings::default().method(Method::PrimalDualActiveSet));
     let sol = qp.solve(&H, &D, &lo, &hi, WarmStart::Active(&[BoundState::Free; 3])).unwrap();
     assert!(sol.fell_back(), "expected the cycling fallback");
     assert_eq!(sol.status(), Status::Optimal);
@@ -116,7 +116,7 @@ fn paper_converges_on_m_matrix() {
     }
     let d: Vec<f64> = (0..n).map(|i| if i % 3 == 0 { 5.0 } else { -3.0 }).collect();
     let (lo, hi) = (vec![0.0; n], vec![1.0; n]);
-    let mut qp = BoxQp::with_settings(n, Settings::default().method(Method::Paper));
+    let mut qp = BoxQp::with_settings(n, Settings::default().method(Method::PrimalDualActiveSet));
     let sol = qp.solve(&h, &d, &lo, &hi, WarmStart::Cold).unwrap();
     assert!(!sol.fell_back());
     let x = sol.x().to_vec();
@@ -136,7 +136,7 @@ proptest! {
         let n = d.len();
         let mut a = BoxQp::new(n);
         let xa = a.solve(&h, &d, &lo, &hi, WarmStart::Cold).unwrap().x().to_vec();
-        let mut p = BoxQp::with_settings(n, Settings::default().method(Method::Paper));
+        let mut p = BoxQp::with_settings(n, Settings::default().method(Method::PrimalDualActiveSet));
         let sp = p.solve(&h, &d, &lo, &hi, WarmStart::Cold).unwrap();
         prop_assert_eq!(sp.status(), Status::Optimal);
         let tol = 1e-13 * 10f64.powf(logk) * 400.0;

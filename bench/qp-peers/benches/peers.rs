@@ -42,7 +42,9 @@ fn bench_peer(
 fn peers(c: &mut Criterion) {
     let all = [24, 48, 96, 192];
     bench_peer(c, "cdpr-qp active set", &all, &|n| Box::new(CdprQp::new(n, Method::ActiveSet)));
-    bench_peer(c, "cdpr-qp paper", &all, &|n| Box::new(CdprQp::new(n, Method::Paper)));
+    bench_peer(c, "cdpr-qp paper", &all, &|n| {
+        Box::new(CdprQp::new(n, Method::PrimalDualActiveSet))
+    });
     bench_peer(c, "clarabel", &all, &|_| Box::new(Clarabel::new()));
     #[cfg(feature = "osqp")]
     bench_peer(c, "osqp", &all, &|_| Box::new(cdpr_qp_peers::Osqp::new()));

@@ -34,7 +34,7 @@ fn main() {
         eprintln!("n = {n}: {periods} periods, {active:.1} active bounds on average");
         let mut peers: Vec<(Box<dyn Peer>, usize)> = vec![
             (Box::new(CdprQp::new(n, Method::ActiveSet)), if n <= 48 { 50 } else { 10 }),
-            (Box::new(CdprQp::new(n, Method::Paper)), if n <= 48 { 20 } else { 5 }),
+            (Box::new(CdprQp::new(n, Method::PrimalDualActiveSet)), if n <= 48 { 20 } else { 5 }),
             (Box::new(Clarabel::new()), 1),
         ];
         #[cfg(feature = "osqp")]

@@ -286,7 +286,7 @@ impl Peer for CdprQp {
     fn name(&self) -> String {
         match self.method {
             Method::ActiveSet => "cdpr-qp active set".into(),
-            Method::Paper => "cdpr-qp paper".into(),
+            Method::PrimalDualActiveSet => "cdpr-qp paper".into(),
         }
     }
     fn solve(&mut self, h: &[f64], d: &[f64], lo: &[f64], hi: &[f64]) -> Timed {
