@@ -1,5 +1,14 @@
 //! Typed errors. Every variant names the field and, where there is one, the
 //! index and value at fault, so that a caller can report bad input precisely.
+//!
+//! The conventions, which this crate sets for the workspace's error types: one
+//! `#[non_exhaustive]` `thiserror` enum per crate; a variant that wraps
+//! another error takes it through `#[source]` or `#[from]` and does not
+//! also print it in its own message (a reporter that walks the chain would
+//! show it twice); and nothing on the failure path of a solve allocates, so
+//! the fields are `&'static str` names, indices and values (the enum is
+//! `Copy`), never a `String` built for the occasion. `QpError` wraps no
+//! other error, so it has no sources.
 
 /// Errors returned by the solvers of this crate.
 ///
