@@ -78,8 +78,11 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
         let nu = hc * M;
         let lo: Vec<f64> = (0..nu).map(|i| tension_min[i % M]).collect();
         let hi: Vec<f64> = (0..nu).map(|i| tension_max[i % M]).collect();
-        let qp_settings =
-            QpSettings::default().method(settings.qp_method).max_iter(settings.qp_max_iterations);
+        let mut qp_settings = QpSettings::default().method(settings.qp_method);
+        // `0` is the solver's default budget here, `None` there.
+        if settings.qp_max_iterations > 0 {
+            qp_settings = qp_settings.max_iter(settings.qp_max_iterations);
+        }
         let qp = BoxQp::with_settings(nu, qp_settings);
         Ok(Mpc {
             robot,

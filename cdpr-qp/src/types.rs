@@ -26,7 +26,7 @@ pub enum Method {
 /// ```
 /// use cdpr_qp::{Method, Settings};
 /// let s = Settings::default().method(Method::PrimalDualActiveSet).max_iter(200);
-/// assert_eq!(s.max_iter, 200);
+/// assert_eq!(s.max_iter, Some(200));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
@@ -34,8 +34,8 @@ pub struct Settings {
     /// Algorithm for box QPs.
     pub method: Method,
     /// Maximum number of iterations (linear solves with the free block,
-    /// refinement steps included). `0` means `10 n + 100`.
-    pub max_iter: usize,
+    /// refinement steps included). `None` (the default): `10 n + 100`.
+    pub max_iter: Option<usize>,
     /// Maximum iterative-refinement steps per working set (default 3).
     pub max_refine: usize,
     /// Tolerance factor `c`: a residual or multiplier counts as zero when it
@@ -57,7 +57,7 @@ impl Default for Settings {
     fn default() -> Self {
         Self {
             method: Method::ActiveSet,
-            max_iter: 0,
+            max_iter: None,
             max_refine: 3,
             tol_factor: 4.0,
             pdas_max_iter: 50,
@@ -72,9 +72,9 @@ impl Settings {
         self.method = m;
         self
     }
-    /// Sets [`Settings::max_iter`].
+    /// Sets [`Settings::max_iter`] to `k`.
     pub fn max_iter(mut self, k: usize) -> Self {
-        self.max_iter = k;
+        self.max_iter = Some(k);
         self
     }
     /// Sets [`Settings::max_refine`].
@@ -98,7 +98,7 @@ impl Settings {
         self
     }
     pub(crate) fn iter_budget(&self, n: usize) -> usize {
-        if self.max_iter == 0 { 10 * n + 100 } else { self.max_iter }
+        self.max_iter.unwrap_or(10 * n + 100)
     }
 }
 
@@ -263,5 +263,18 @@ impl Solution {
     /// `1/2 x^T H x + d^T x`.
     pub fn objective(&self) -> f64 {
         self.objective
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Settings;
+
+    #[test]
+    fn iteration_budget_is_the_default_only_when_unset() {
+        assert_eq!(Settings::default().iter_budget(24), 340);
+        assert_eq!(Settings::default().max_iter(7).iter_budget(24), 7);
+        // Zero is a budget of its own, not a stand-in for the default.
+        assert_eq!(Settings::default().max_iter(0).iter_budget(24), 0);
     }
 }
