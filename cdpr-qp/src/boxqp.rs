@@ -89,3 +89,50 @@ impl QpSolver for BoxQp {
 
     crate::core::forward_to_core!();
 }
+
+#[cfg(test)]
+mod tests {
+    use alloc::vec::Vec;
+
+    use super::*;
+    use crate::kernels::testing::{spd, uniform};
+    use crate::{Simd, Status};
+
+    /// Both paths in one test binary, one solver each: the same working
+    /// sets, and solutions equal up to rounding; on a CPU with AVX2, not
+    /// the same bits everywhere, which shows that the switch took hold of
+    /// the whole solve.
+    #[test]
+    fn portable_path_matches_the_default() {
+        let mut differ = false;
+        for n in [1, 2, 3, 5, 8, 13, 24, 31, 48, 65] {
+            let h = spd(n, 1000 + n as u64);
+            let mut rnd = uniform(n as u64);
+            let d: Vec<f64> = (0..n).map(|_| 4.0 * rnd()).collect();
+            let (lo, hi) = (alloc::vec![-0.5; n], alloc::vec![0.5; n]);
+            let mut auto = BoxQp::new(n);
+            let mut portable = BoxQp::with_settings(n, Settings::default().simd(Simd::Portable));
+            let a = auto.solve(&h, &d, &lo, &hi, WarmStart::Cold).unwrap();
+            let p = portable.solve(&h, &d, &lo, &hi, WarmStart::Cold).unwrap();
+            assert_eq!((a.status(), p.status()), (Status::Optimal, Status::Optimal), "n {n}");
+            assert_eq!(a.active(), p.active(), "n {n}");
+            for (x, y) in a.x().iter().zip(p.x()) {
+                assert!((x - y).abs() <= 1e-12 * (1.0 + x.abs()), "n {n}: {x} vs {y}");
+            }
+            let bits = |s: &Solution| -> Vec<u64> {
+                let k = s.kkt();
+                s.x()
+                    .iter()
+                    .chain([&k.stationarity, &k.complementarity])
+                    .map(|v| v.to_bits())
+                    .collect()
+            };
+            differ |= bits(a) != bits(p);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if pulp::x86::V3::try_new().is_some() {
+            assert!(differ, "the portable path gave the AVX2 path's bits everywhere");
+        }
+        let _ = differ;
+    }
+}

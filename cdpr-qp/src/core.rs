@@ -45,7 +45,7 @@ macro_rules! forward_to_core {
         }
 
         fn set_settings(&mut self, settings: Settings) {
-            self.core.settings = settings;
+            self.core.set_settings(settings);
         }
     };
 }
@@ -182,7 +182,7 @@ impl Core {
             hi: vec![0.0; cap_n],
             a: vec![0.0; cap_p * cap_n],
             b: vec![0.0; cap_p],
-            factor: Factor::new(cap_n),
+            factor: Factor::new(cap_n, settings.simd),
             factor_valid: false,
             loaded: false,
             x: vec![0.0; cap_n],
@@ -206,6 +206,16 @@ impl Core {
         }
     }
 
+    /// Replaces the settings; the factor follows their choice of kernels,
+    /// and a factor from the other kernels is not reused.
+    pub(crate) fn set_settings(&mut self, settings: Settings) {
+        if settings.simd != self.settings.simd {
+            self.factor_valid = false;
+        }
+        self.settings = settings;
+        self.factor.set_simd(settings.simd);
+    }
+
     // ---------------------------------------------------------------- data
 
     /// Copies the lower triangle of `H`, mirrored, and checks it (the
@@ -224,7 +234,7 @@ impl Core {
         // Row sums of |H| for the tolerances; a NaN or inf makes one of them
         // non-finite, and the first such entry of the caller's lower triangle
         // is reported.
-        copy_mirrored(&mut self.h, h, n, &mut self.habs);
+        copy_mirrored(self.settings.simd, &mut self.h, h, n, &mut self.habs);
         if !self.habs[..n].iter().all(|v| v.is_finite()) {
             for j in 0..n {
                 let src = &h[j * n + j..j * n + n];
@@ -383,9 +393,9 @@ impl Core {
         if p == 0 {
             // Then the Lagrangian gradient is the gradient: `res` serves as
             // both, and is read as the gradient where `p = 0`.
-            gemv(&self.h, n, &self.x, &self.d, &mut self.res);
+            gemv(self.settings.simd, &self.h, n, &self.x, &self.d, &mut self.res);
         } else {
-            gemv(&self.h, n, &self.x, &self.d, &mut self.g);
+            gemv(self.settings.simd, &self.h, n, &self.x, &self.d, &mut self.g);
             self.res[..n].copy_from_slice(&self.g[..n]);
         }
         self.scales();
@@ -489,7 +499,7 @@ impl Core {
             self.y[c] = self.r[c] + dot(mc, &self.u[..f]);
         }
         if let Err(QpError::NotPositiveDefinite { index, .. }) =
-            cholesky_mapped(&mut self.schur, p, p, ldp, |k| k, None)
+            cholesky_mapped(self.settings.simd, &mut self.schur, p, p, ldp, |k| k, None)
         {
             return Err(QpError::RankDeficient { row: index });
         }
@@ -795,16 +805,19 @@ impl Core {
             z[i] = res[i] * HELD[st] + 0.0;
             wrong[i] = z[i] * WRONG_SIGN[st];
         }
-        let [stationarity, feasibility, complementarity, dual_sign, obj] = kkt_measures(KktRows {
-            x: &self.x[..n],
-            lo: &self.lo[..n],
-            hi: &self.hi[..n],
-            res,
-            z,
-            wrong,
-            g,
-            d: &self.d[..n],
-        });
+        let [stationarity, feasibility, complementarity, dual_sign, obj] = kkt_measures(
+            self.settings.simd,
+            KktRows {
+                x: &self.x[..n],
+                lo: &self.lo[..n],
+                hi: &self.hi[..n],
+                res,
+                z,
+                wrong,
+                g,
+                d: &self.d[..n],
+            },
+        );
         let mut kkt = Kkt { stationarity, feasibility, complementarity, dual_sign };
         for k in 0..p {
             kkt.feasibility = kkt.feasibility.max(self.r[k].abs());

@@ -3,13 +3,13 @@
 //! the triangle restored by Givens rotations), or the block is factored
 //! anew.
 
-use crate::QpError;
 use crate::kernels::backward::backward_dinv;
 use crate::kernels::cholesky::{check_pivot, cholesky_mapped};
 use crate::kernels::forward::forward_dinv;
 use crate::kernels::gather::gather_free_block;
 use crate::kernels::reduce::dot;
 use crate::kernels::{sqrt, sym};
+use crate::{QpError, Simd};
 
 /// Marker for "not in the factor".
 pub(crate) const NONE: usize = usize::MAX;
@@ -53,10 +53,12 @@ pub(crate) struct Factor {
     /// `1 / l_kk`: the triangular solves multiply instead of dividing, which
     /// takes a division latency off their dependency chain.
     dinv: alloc::vec::Vec<f64>,
+    /// The kernels' register width.
+    simd: Simd,
 }
 
 impl Factor {
-    pub(crate) fn new(cap: usize) -> Self {
+    pub(crate) fn new(cap: usize, simd: Simd) -> Self {
         Self {
             l: alloc::vec![0.0; (cap + 4) * cap],
             ld: cap + 4,
@@ -66,7 +68,13 @@ impl Factor {
             dim: 0,
             tmp: alloc::vec![0.0; cap],
             dinv: alloc::vec![0.0; cap],
+            simd,
         }
+    }
+
+    /// Runs the kernels at this width from now on.
+    pub(crate) fn set_simd(&mut self, simd: Simd) {
+        self.simd = simd;
     }
 
     #[inline]
@@ -131,7 +139,15 @@ impl Factor {
             _ => f,
         };
         let order = &self.order;
-        let res = cholesky_mapped(&mut self.l, rows, f, ld, |k| order[k], Some(&mut self.dinv));
+        let res = cholesky_mapped(
+            self.simd,
+            &mut self.l,
+            rows,
+            f,
+            ld,
+            |k| order[k],
+            Some(&mut self.dinv),
+        );
         match res {
             Ok(()) => self.rhs_ready = rows > f,
             Err(_) => self.clear(),
@@ -167,7 +183,7 @@ impl Factor {
         for k in 0..f {
             self.tmp[k] = sym(h, n, self.order[k], j);
         }
-        forward_dinv(&self.l, &self.dinv, f, ld, &mut self.tmp);
+        forward_dinv(self.simd, &self.l, &self.dinv, f, ld, &mut self.tmp);
         let w = &self.tmp[..f];
         let hjj = h[j * n + j];
         let pivot = check_pivot(hjj - dot(w, w), f + 1, hjj, || j)?;
@@ -245,13 +261,13 @@ impl Factor {
     /// `L w = v` in place with the stored reciprocal diagonal.
     #[inline]
     fn forward(&self, v: &mut [f64]) {
-        forward_dinv(&self.l, &self.dinv, self.dim, self.ld, v);
+        forward_dinv(self.simd, &self.l, &self.dinv, self.dim, self.ld, v);
     }
 
     /// `L^T z = w` in place with the stored reciprocal diagonal.
     #[inline]
     fn backward(&self, w: &mut [f64]) {
-        backward_dinv(&self.l, &self.dinv, self.dim, self.ld, w);
+        backward_dinv(self.simd, &self.l, &self.dinv, self.dim, self.ld, w);
     }
 
     /// Solves `H_FF z = v` in place (`v` in factor order, length `dim`).
@@ -349,7 +365,7 @@ mod tests {
     fn updates_match_refactorisation() {
         let n = 9;
         let h = spd(n, 3);
-        let mut f = Factor::new(n);
+        let mut f = Factor::new(n, Simd::Auto);
         f.refactor(&h, n, |i| [0, 2, 3, 5, 8].contains(&i), None).unwrap();
         check_factor(&f, &h, n);
         f.delete(1);
@@ -371,7 +387,7 @@ mod tests {
             let h = spd(n, 11);
             let g: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
             let is_free = |i: usize| i % 4 != 1;
-            let mut f = Factor::new(n);
+            let mut f = Factor::new(n, Simd::Auto);
             f.refactor(&h, n, is_free, Some(&g)).unwrap();
             let dim = f.dim();
             let mut w = alloc::vec![0.0; dim];
@@ -413,7 +429,7 @@ mod tests {
         fn check<L: Lanes>(l: L) {
             for n in [2, 3, 4, 5, 7, 11, 16, 25, 30] {
                 let h = spd(n, 7 + n as u64);
-                let mut f = Factor::new(n);
+                let mut f = Factor::new(n, Simd::Auto);
                 f.refactor(&h, n, |i| i % 3 != 1, None).unwrap();
                 if f.dim() > 2 {
                     f.delete(1);

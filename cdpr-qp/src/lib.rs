@@ -97,6 +97,20 @@
 //! everywhere else. A baseline x86-64 build therefore uses AVX2 where the
 //! CPU has it. The two paths differ only in rounding.
 //!
+//! [`Settings::simd`] set to [`Simd::Portable`] forces the two-lane path on
+//! any CPU, so that tests and benchmarks can run and compare both paths on
+//! a machine with AVX2 (one solver per path, side by side in one test
+//! binary; the "(portable)" rows of the benchmarks). It is a setting of each
+//! solver rather than a process-wide switch because the test harness runs
+//! tests on parallel threads of one process: a global flag set by one test
+//! would move the solves of every other test running at that moment to the
+//! other path, and a binary could compare the paths only by running its
+//! tests one at a time. It costs nothing measurable on the hot path: each
+//! kernel call tests one byte of the settings, a branch that always goes
+//! the same way, before the CPU check it already makes (a cached atomic
+//! load). [`cholesky_in_place`], which takes no settings, always runs the
+//! widest path.
+//!
 //! At MPC sizes (tens of variables) a solve waits on dependency chains
 //! more than on arithmetic, so the kernels order their work to keep those
 //! chains short: the backward solve adds the unknowns found last at the end
@@ -164,7 +178,7 @@ pub use equality::EqualityQp;
 pub use error::QpError;
 pub use feasibility::{Certificate, Feasibility, FeasibilityResult};
 pub use kernels::cholesky_in_place;
-pub use types::{BoundState, Kkt, Method, Settings, Solution, Status, WarmStart};
+pub use types::{BoundState, Kkt, Method, Settings, Simd, Solution, Status, WarmStart};
 pub use validate::check_symmetric;
 
 /// Common interface of the QP solvers: change data in place, re-solve.

@@ -21,6 +21,22 @@ pub enum Method {
     PrimalDualActiveSet,
 }
 
+/// The register width of the dense kernels (see the crate docs,
+/// "Kernels").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+#[non_exhaustive]
+pub enum Simd {
+    /// The widest this CPU has (the default): four lanes with fused
+    /// multiply-adds on x86-64 with AVX2 and FMA, two lanes elsewhere.
+    #[default]
+    Auto,
+    /// Two lanes (SSE2 on x86-64, NEON on aarch64) on any CPU: the path of
+    /// every CPU without AVX2, forced, so that tests and benchmarks can run
+    /// and compare it on a machine that has AVX2. Results differ from
+    /// [`Simd::Auto`] on such a machine by rounding only.
+    Portable,
+}
+
 /// Solver settings. Build with [`Settings::default`] and the builder methods.
 ///
 /// ```
@@ -51,6 +67,8 @@ pub struct Settings {
     /// variables over the row scales) under which `A x = b` counts as
     /// satisfied. Default `1e-9`.
     pub feas_tol: f64,
+    /// Register width of the dense kernels (default [`Simd::Auto`]).
+    pub simd: Simd,
 }
 
 impl Default for Settings {
@@ -62,6 +80,7 @@ impl Default for Settings {
             tol_factor: 4.0,
             pdas_max_iter: 50,
             feas_tol: 1e-9,
+            simd: Simd::Auto,
         }
     }
 }
@@ -95,6 +114,11 @@ impl Settings {
     /// Sets [`Settings::feas_tol`].
     pub fn feas_tol(mut self, t: f64) -> Self {
         self.feas_tol = t;
+        self
+    }
+    /// Sets [`Settings::simd`].
+    pub fn simd(mut self, simd: Simd) -> Self {
+        self.simd = simd;
         self
     }
     pub(crate) fn iter_budget(&self, n: usize) -> usize {

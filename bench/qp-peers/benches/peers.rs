@@ -1,6 +1,7 @@
 //! Criterion: one MPC period per iteration (H and d change, warm start from
 //! the shifted previous solution), kappa = 1e6, bounds [100, 400] N,
-//! for cdpr-qp (both methods), Clarabel and, with `--features osqp`, OSQP.
+//! for cdpr-qp (both methods, and the active set on the two-lane kernels of
+//! a CPU without AVX2), Clarabel and, with `--features osqp`, OSQP.
 //!
 //! ```sh
 //! cargo bench -p cdpr-qp-peers --features osqp --bench peers
@@ -10,7 +11,7 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use cdpr_qp::Method;
+use cdpr_qp::{Method, Settings, Simd};
 use cdpr_qp_peers::{CdprQp, Clarabel, Peer, Scenario};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
@@ -44,6 +45,10 @@ fn peers(c: &mut Criterion) {
     bench_peer(c, "cdpr-qp active set", &all, &|n| Box::new(CdprQp::new(n, Method::ActiveSet)));
     bench_peer(c, "cdpr-qp paper", &all, &|n| {
         Box::new(CdprQp::new(n, Method::PrimalDualActiveSet))
+    });
+    let portable = Settings::default().simd(Simd::Portable);
+    bench_peer(c, "cdpr-qp active set (portable)", &all, &|n| {
+        Box::new(CdprQp::with_settings(n, portable))
     });
     bench_peer(c, "clarabel", &all, &|_| Box::new(Clarabel::new()));
     #[cfg(feature = "osqp")]

@@ -3,10 +3,12 @@
 //! ```sh
 //! cargo run --release -p cdpr-qp-peers --features osqp --example qp_compare
 //! ```
-//! Optional arguments: the sizes to run (default `24 48 96 192`).
+//! Optional arguments: the sizes to run (default `24 48 96 192`). The rows
+//! marked "(portable)" force the two-lane kernels that a CPU without AVX2
+//! runs ([`cdpr_qp::Simd::Portable`]).
 #![allow(missing_docs)]
 
-use cdpr_qp::Method;
+use cdpr_qp::{Method, Settings, Simd};
 use cdpr_qp_peers::{CdprQp, Clarabel, Peer, Scenario, reference, run};
 
 fn main() {
@@ -32,9 +34,11 @@ fn main() {
             .sum::<f64>()
             / periods as f64;
         eprintln!("n = {n}: {periods} periods, {active:.1} active bounds on average");
+        let portable = Settings::default().simd(Simd::Portable);
         let mut peers: Vec<(Box<dyn Peer>, usize)> = vec![
             (Box::new(CdprQp::new(n, Method::ActiveSet)), if n <= 48 { 50 } else { 10 }),
             (Box::new(CdprQp::new(n, Method::PrimalDualActiveSet)), if n <= 48 { 20 } else { 5 }),
+            (Box::new(CdprQp::with_settings(n, portable)), if n <= 48 { 50 } else { 10 }),
             (Box::new(Clarabel::new()), 1),
         ];
         #[cfg(feature = "osqp")]

@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use cdpr_qp::{BoxQp, Method, Settings, WarmStart};
+use cdpr_qp::{BoxQp, Method, Settings, Simd, WarmStart};
 
 /// SplitMix64: seedable and dependency-free.
 #[derive(Debug, Clone)]
@@ -263,7 +263,7 @@ pub fn shift<T: Copy>(prev: &[T], out: &mut [T]) {
 #[derive(Debug)]
 pub struct CdprQp {
     qp: BoxQp,
-    method: Method,
+    settings: Settings,
     x: Vec<f64>,
     st: Vec<cdpr_qp::BoundState>,
     started: bool,
@@ -272,9 +272,15 @@ pub struct CdprQp {
 impl CdprQp {
     /// A solver for `n` variables.
     pub fn new(n: usize, method: Method) -> Self {
+        Self::with_settings(n, Settings::default().method(method))
+    }
+
+    /// A solver for `n` variables with these settings (for example
+    /// [`Simd::Portable`], the two-lane kernels of a CPU without AVX2).
+    pub fn with_settings(n: usize, settings: Settings) -> Self {
         Self {
-            qp: BoxQp::with_settings(n, Settings::default().method(method)),
-            method,
+            qp: BoxQp::with_settings(n, settings),
+            settings,
             x: vec![0.0; n],
             st: vec![cdpr_qp::BoundState::Free; n],
             started: false,
@@ -284,9 +290,13 @@ impl CdprQp {
 
 impl Peer for CdprQp {
     fn name(&self) -> String {
-        match self.method {
-            Method::ActiveSet => "cdpr-qp active set".into(),
-            Method::PrimalDualActiveSet => "cdpr-qp paper".into(),
+        let method = match self.settings.method {
+            Method::ActiveSet => "cdpr-qp active set",
+            Method::PrimalDualActiveSet => "cdpr-qp paper",
+        };
+        match self.settings.simd {
+            Simd::Portable => format!("{method} (portable)"),
+            _ => method.into(),
         }
     }
     fn solve(&mut self, h: &[f64], d: &[f64], lo: &[f64], hi: &[f64]) -> Timed {

@@ -4,14 +4,22 @@
 
 use wide::f64x2;
 
+use crate::Simd;
 use crate::kernels::lanes::{Lanes, Pairs, dispatch};
 use crate::kernels::reduce::dot;
 
 /// Solves `L^T z = w` in place for the leading `f x f` block of `l`
 /// (leading dimension `ld`), multiplying by `dinv[k] = 1 / l_kk`.
 #[inline]
-pub(crate) fn backward_dinv(l: &[f64], dinv: &[f64], f: usize, ld: usize, w: &mut [f64]) {
-    dispatch!(|lanes| backward_dinv_lanes(lanes, l, dinv, f, ld, w))
+pub(crate) fn backward_dinv(
+    simd: Simd,
+    l: &[f64],
+    dinv: &[f64],
+    f: usize,
+    ld: usize,
+    w: &mut [f64],
+) {
+    dispatch!(simd, |lanes| backward_dinv_lanes(lanes, l, dinv, f, ld, w))
 }
 
 #[inline(always)]

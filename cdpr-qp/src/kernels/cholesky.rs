@@ -1,9 +1,9 @@
 //! Cholesky factorisation `A = L L^T` of a dense block, in place, with
 //! optional rows carried below it (see [`cholesky_mapped`]).
 
-use crate::QpError;
 use crate::kernels::lanes::{Lanes, Pairs, dispatch};
 use crate::kernels::{pieces, sqrt};
+use crate::{QpError, Simd};
 
 /// Cholesky factorisation `A = L L^T` of the leading `n x n` block of `a`
 /// (column-major, leading dimension `ld`), in place.
@@ -25,7 +25,7 @@ use crate::kernels::{pieces, sqrt};
 /// assert!((a[3] - 2f64.sqrt()).abs() < 1e-15);
 /// ```
 pub fn cholesky_in_place(a: &mut [f64], n: usize, ld: usize) -> Result<(), QpError> {
-    cholesky_mapped(a, n, n, ld, |j| j, None)
+    cholesky_mapped(Simd::Auto, a, n, n, ld, |j| j, None)
 }
 
 /// [`cholesky_in_place`] of the leading `cols x cols` block, reporting pivot
@@ -50,6 +50,7 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize, ld: usize) -> Result<(), QpErr
 /// determinant `det = p_a b_11 - a_10^2`, so that `1 / p_a` and
 /// `1 / p_b = p_a / det` run side by side instead of one after the other.
 pub(crate) fn cholesky_mapped(
+    simd: Simd,
     a: &mut [f64],
     rows: usize,
     cols: usize,
@@ -57,7 +58,7 @@ pub(crate) fn cholesky_mapped(
     index_of: impl Fn(usize) -> usize,
     dinv: Option<&mut [f64]>,
 ) -> Result<(), QpError> {
-    dispatch!(|l| cholesky_lanes(l, a, (rows, cols), ld, index_of, dinv))
+    dispatch!(simd, |l| cholesky_lanes(l, a, (rows, cols), ld, index_of, dinv))
 }
 
 #[inline(always)]

@@ -2,12 +2,20 @@
 //! diagonal ([`forward_dinv`], the free block's), and plain
 //! ([`solve_lower_in_place`], the Schur complement's).
 
+use crate::Simd;
 use crate::kernels::lanes::{Lanes, Pairs, dispatch};
 
 /// Solves `L w = v` in place for the leading `f x f` block of `l`
 /// (leading dimension `ld`), multiplying by `dinv[k] = 1 / l_kk`.
-pub(crate) fn forward_dinv(l: &[f64], dinv: &[f64], f: usize, ld: usize, v: &mut [f64]) {
-    dispatch!(|lanes| forward_dinv_lanes(lanes, l, dinv, f, ld, v))
+pub(crate) fn forward_dinv(
+    simd: Simd,
+    l: &[f64],
+    dinv: &[f64],
+    f: usize,
+    ld: usize,
+    v: &mut [f64],
+) {
+    dispatch!(simd, |lanes| forward_dinv_lanes(lanes, l, dinv, f, ld, v))
 }
 
 #[inline(always)]

@@ -1,5 +1,6 @@
 //! The product with `H`, `y = d + H x`.
 
+use crate::Simd;
 use crate::kernels::lanes::{Lanes, Pairs, dispatch};
 use crate::kernels::pieces;
 
@@ -11,8 +12,8 @@ use crate::kernels::pieces;
 /// multiply-adds do not wait on each other. Six registers (twelve
 /// accumulators) still leave room for the two broadcasts, and the fewer
 /// blocks, the fewer times each entry of `x` is broadcast.
-pub(crate) fn gemv(h: &[f64], n: usize, x: &[f64], d: &[f64], y: &mut [f64]) {
-    dispatch!(|l| gemv_lanes(l, h, n, x, d, y))
+pub(crate) fn gemv(simd: Simd, h: &[f64], n: usize, x: &[f64], d: &[f64], y: &mut [f64]) {
+    dispatch!(simd, |l| gemv_lanes(l, h, n, x, d, y))
 }
 
 #[inline(always)]

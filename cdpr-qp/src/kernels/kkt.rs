@@ -1,5 +1,6 @@
 //! The measures of the KKT report, over all the variables at once.
 
+use crate::Simd;
 use crate::kernels::lanes::{Lanes, dispatch};
 
 /// The rows of a KKT report, all of one length: the point `x` in its
@@ -27,8 +28,8 @@ pub(crate) struct KktRows<'a> {
 /// solve's end; in registers they are `W` times shorter. The last `n mod
 /// W` entries go in one more register padded with zeros, which change no
 /// measure.
-pub(crate) fn kkt_measures(rows: KktRows<'_>) -> [f64; 5] {
-    dispatch!(|l| kkt_measures_lanes(l, rows))
+pub(crate) fn kkt_measures(simd: Simd, rows: KktRows<'_>) -> [f64; 5] {
+    dispatch!(simd, |l| kkt_measures_lanes(l, rows))
 }
 
 #[inline(always)]

@@ -7,6 +7,8 @@
 //! by `pulp`'s safe `vectorize`; everywhere else on [`Pairs`], the portable
 //! SSE2 / NEON pairs of `wide`. The check is one cached load per kernel
 //! call, so a binary built for baseline x86-64 still runs the wide kernels.
+//! [`Simd::Portable`](crate::Simd::Portable) skips it and takes the pairs
+//! on any CPU.
 //!
 //! The two paths differ only in rounding (fused or separate multiply-add),
 //! which every tolerance of the crate already accounts for.
@@ -277,19 +279,28 @@ impl Lanes for Quads {
 }
 
 /// Runs `$body` with `$l` bound to the widest [`Lanes`] this CPU has,
-/// compiled for that CPU's features. Expands to an expression (the value of
-/// `$body`).
+/// compiled for that CPU's features, or to [`Pairs`] whatever the CPU when
+/// `$simd` is [`Simd::Portable`](crate::Simd::Portable). Expands to an
+/// expression (the value of `$body`).
 ///
 /// The features reach only code inlined into `pulp`'s `vectorize`: so the
 /// closure is `#[inline(always)]` (a large kernel body once made LLVM keep
 /// it out of line, and every intrinsic then ran as a function call), and
 /// `$body` must only call `#[inline(always)]` code.
 macro_rules! dispatch {
-    (|$l:ident| $body:expr) => {{
+    ($simd:expr, |$l:ident| $body:expr) => {{
+        // The switch first: a byte of the settings, tested before the
+        // CPU's features are read (a cached atomic load in `pulp`).
         #[cfg(target_arch = "x86_64")]
-        let wide = pulp::x86::V3::try_new();
+        let wide = match $simd {
+            $crate::Simd::Auto => pulp::x86::V3::try_new(),
+            $crate::Simd::Portable => None,
+        };
         #[cfg(not(target_arch = "x86_64"))]
-        let wide: Option<core::convert::Infallible> = None;
+        let wide: Option<core::convert::Infallible> = {
+            let _: $crate::Simd = $simd;
+            None
+        };
         match wide {
             #[cfg(target_arch = "x86_64")]
             Some(v3) => v3.vectorize(
@@ -309,3 +320,28 @@ macro_rules! dispatch {
     }};
 }
 pub(crate) use dispatch;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Simd;
+
+    #[inline(always)]
+    fn lanes_of<L: Lanes>(_: L) -> usize {
+        L::W
+    }
+
+    fn width(simd: Simd) -> usize {
+        dispatch!(simd, |l| lanes_of(l))
+    }
+
+    #[test]
+    fn portable_switch_takes_the_pairs() {
+        assert_eq!(width(Simd::Portable), 2);
+        #[cfg(target_arch = "x86_64")]
+        let widest = if pulp::x86::V3::try_new().is_some() { 4 } else { 2 };
+        #[cfg(not(target_arch = "x86_64"))]
+        let widest = 2;
+        assert_eq!(width(Simd::Auto), widest);
+    }
+}

@@ -1,5 +1,6 @@
 //! The mirrored copy of `H`, with the row sums of `|H|`.
 
+use crate::Simd;
 use crate::kernels::lanes::{Lanes, dispatch};
 
 /// Copies the lower triangle of the column-major `n x n` `src` into `dst`,
@@ -15,8 +16,8 @@ use crate::kernels::lanes::{Lanes, dispatch};
 /// stay in a register. A large one goes one block column at a time, so
 /// that `src` is read in order: by rows, a cache line of a column would
 /// be read in parts too far apart to stay in the cache.
-pub(crate) fn copy_mirrored(dst: &mut [f64], src: &[f64], n: usize, sums: &mut [f64]) {
-    dispatch!(|l| copy_mirrored_lanes(l, dst, src, n, sums))
+pub(crate) fn copy_mirrored(simd: Simd, dst: &mut [f64], src: &[f64], n: usize, sums: &mut [f64]) {
+    dispatch!(simd, |l| copy_mirrored_lanes(l, dst, src, n, sums))
 }
 
 /// Largest `n` copied by block rows: `H` (32 KiB) then fits in the L1
