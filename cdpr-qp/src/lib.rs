@@ -141,7 +141,7 @@
 //! iterate, which makes it a semismooth Newton method on the
 //! complementarity conditions. It is fast when `H` is close to an M-matrix,
 //! but it can cycle otherwise: on the 3 x 3 example of
-//! `tests/paper.rs` (`H = B^T B + 0.01 I`, kappa = 8.5e2, mixed-sign
+//! `tests/problems/pdas.rs` (`H = B^T B + 0.01 I`, kappa = 8.5e2, mixed-sign
 //! off-diagonals) it cycles through `{} -> {x0} -> {x0, x1, x2} -> {x2} -> {x0}`. A
 //! repeated working set (or [`Settings::pdas_max_iter`]) is detected, and
 //! the solve falls back to the active-set method from the last iterate

@@ -1,12 +1,9 @@
 //! Real-time shape: after construction no solve allocates. The counting
 //! global allocator of `allocation-counter` sees every allocation of this
 //! thread inside `measure`.
-#![allow(missing_docs)]
 
-mod common;
-
+use crate::common::*;
 use cdpr_qp::{BoundState, BoxQp, EqualityQp, Feasibility, Method, QpSolver, Settings, WarmStart};
-use common::*;
 
 #[test]
 fn box_solves_do_not_allocate() {

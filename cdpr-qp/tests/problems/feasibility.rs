@@ -1,10 +1,7 @@
 //! Problem 3 (feasibility): points and certificates checked independently.
-#![allow(missing_docs)]
 
-mod common;
-
+use crate::common::*;
 use cdpr_qp::{Feasibility, FeasibilityResult};
-use common::*;
 use proptest::prelude::*;
 
 fn check_point(a: &[f64], b: &[f64], lo: &[f64], hi: &[f64], x: &[f64]) {

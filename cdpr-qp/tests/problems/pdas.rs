@@ -1,11 +1,9 @@
-//! The paper's block method (appendix, eq. 12-13): same solution wherever it
-//! converges, and a documented example where it cycles and falls back.
-#![allow(missing_docs)]
+//! The paper's block method (appendix, eq. 12-13), the primal-dual active
+//! set: same solution wherever it converges, and a documented example where
+//! it cycles and falls back.
 
-mod common;
-
+use crate::common::*;
 use cdpr_qp::{BoundState, BoxQp, Method, Settings, Status, WarmStart};
-use common::*;
 use proptest::prelude::*;
 
 /// The cycling example. `H = B^T B + 0.01 I` for an integer 3 x 3 `B`

@@ -1,11 +1,8 @@
 //! Problem 2 (box QP with equalities), including the tension-distribution
 //! shape `W tau + w = 0`, `tau in [t_min, t_max]`.
-#![allow(missing_docs)]
 
-mod common;
-
+use crate::common::*;
 use cdpr_qp::{EqualityQp, QpError, QpSolver, Status, WarmStart};
-use common::*;
 use proptest::prelude::*;
 
 /// A random wrench matrix (6 x 8) and a wrench that some tension in

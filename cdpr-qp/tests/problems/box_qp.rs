@@ -1,11 +1,8 @@
 //! Problem 1 (box QP): property tests against independent oracles and the
 //! degenerate cases.
-#![allow(missing_docs)]
 
-mod common;
-
+use crate::common::*;
 use cdpr_qp::{BoundState, BoxQp, Method, QpError, QpSolver, Settings, Status, WarmStart};
-use common::*;
 use proptest::prelude::*;
 
 const INF: f64 = f64::INFINITY;
