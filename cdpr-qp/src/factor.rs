@@ -3,10 +3,11 @@
 //! the triangle restored by Givens rotations), or the block is factored
 //! anew.
 
-use crate::kernels::backward::backward_dinv;
+use crate::kernels::backward::backward_dinv_lanes;
 use crate::kernels::cholesky::{check_pivot, cholesky_mapped};
 use crate::kernels::forward::forward_dinv;
 use crate::kernels::gather::gather_free_block;
+use crate::kernels::lanes::dispatch;
 use crate::kernels::reduce::dot;
 use crate::kernels::{sqrt, sym};
 use crate::{QpError, Simd};
@@ -267,7 +268,13 @@ impl Factor {
     /// `L^T z = w` in place with the stored reciprocal diagonal.
     #[inline]
     fn backward(&self, w: &mut [f64]) {
-        backward_dinv(self.simd, &self.l, &self.dinv, self.dim, self.ld, w);
+        // Dispatched here, the closure capturing only `self` and `w`: through
+        // a dispatching function taking the factor's fields one by one, the
+        // same kernel left a whole solve 3 % slower at n = 24 (the versions
+        // alternating in one process).
+        dispatch!(self.simd, |lanes| {
+            backward_dinv_lanes(lanes, &self.l, &self.dinv, self.dim, self.ld, w)
+        })
     }
 
     /// Solves `H_FF z = v` in place (`v` in factor order, length `dim`).

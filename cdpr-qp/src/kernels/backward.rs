@@ -1,27 +1,16 @@
 //! Backward triangular solves `L^T z = w`: with the factor's reciprocal
-//! diagonal ([`backward_dinv`], the free block's), and plain
+//! diagonal ([`backward_dinv_lanes`], the free block's), and plain
 //! ([`solve_upper_in_place`], the Schur complement's).
 
 use wide::f64x2;
 
-use crate::Simd;
-use crate::kernels::lanes::{Lanes, Pairs, dispatch};
+use crate::kernels::lanes::{Lanes, Pairs};
 use crate::kernels::reduce::dot;
 
 /// Solves `L^T z = w` in place for the leading `f x f` block of `l`
-/// (leading dimension `ld`), multiplying by `dinv[k] = 1 / l_kk`.
-#[inline]
-pub(crate) fn backward_dinv(
-    simd: Simd,
-    l: &[f64],
-    dinv: &[f64],
-    f: usize,
-    ld: usize,
-    w: &mut [f64],
-) {
-    dispatch!(simd, |lanes| backward_dinv_lanes(lanes, l, dinv, f, ld, w))
-}
-
+/// (leading dimension `ld`), multiplying by `dinv[k] = 1 / l_kk`; entered
+/// through [`dispatch!`](crate::kernels::lanes::dispatch) by
+/// [`Factor`](crate::factor::Factor).
 #[inline(always)]
 pub(crate) fn backward_dinv_lanes<L: Lanes>(
     lanes: L,
@@ -98,7 +87,7 @@ pub(crate) fn solve_upper_in_place(l: &[f64], n: usize, ld: usize, w: &mut [f64]
     }
 }
 
-/// The reference for [`backward_dinv`]: bottom up, each unknown its row of
+/// The reference for [`backward_dinv_lanes`]: bottom up, each unknown its row of
 /// `w` less the dot product of its column with the unknowns below, times
 /// `dinv[k]`.
 #[cfg(test)]
