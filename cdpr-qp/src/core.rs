@@ -1,11 +1,19 @@
 //! The primal active-set engine shared by [`BoxQp`](crate::BoxQp) (`p = 0`)
 //! and [`EqualityQp`](crate::EqualityQp) (`p > 0`), and the paper's block
-//! method. See the crate documentation for the algorithm and its rules.
+//! method, the primal-dual active set. See the crate documentation for the
+//! algorithm and its rules.
 
 use alloc::vec;
 use alloc::vec::Vec;
 
-use crate::linalg::{self, Factor, dot};
+use crate::factor::Factor;
+use crate::kernels::backward::solve_upper_in_place;
+use crate::kernels::cholesky::cholesky_mapped;
+use crate::kernels::forward::solve_lower_in_place;
+use crate::kernels::gemv::gemv;
+use crate::kernels::kkt::{KktRows, kkt_measures};
+use crate::kernels::mirror::copy_mirrored;
+use crate::kernels::reduce::{dot, max_abs};
 use crate::types::{BoundState, Kkt, Settings, Solution, Status, WarmStart};
 use crate::{QpError, validate};
 
@@ -37,7 +45,7 @@ macro_rules! forward_to_core {
         }
 
         fn set_settings(&mut self, settings: Settings) {
-            self.core.settings = settings;
+            self.core.set_settings(settings);
         }
     };
 }
@@ -53,7 +61,8 @@ const WRONG_SIGN: [f64; 4] = {
     t
 };
 
-/// Length of the working-set history used to detect cycling of the paper's method.
+/// Length of the working-set history used to detect cycling of the
+/// primal-dual active set.
 const HISTORY: usize = 32;
 
 /// Sets `(x, state)` from the guesses `(state, x)` of each variable `i`,
@@ -173,7 +182,7 @@ impl Core {
             hi: vec![0.0; cap_n],
             a: vec![0.0; cap_p * cap_n],
             b: vec![0.0; cap_p],
-            factor: Factor::new(cap_n),
+            factor: Factor::new(cap_n, settings.simd),
             factor_valid: false,
             loaded: false,
             x: vec![0.0; cap_n],
@@ -197,6 +206,16 @@ impl Core {
         }
     }
 
+    /// Replaces the settings; the factor follows their choice of kernels,
+    /// and a factor from the other kernels is not reused.
+    pub(crate) fn set_settings(&mut self, settings: Settings) {
+        if settings.simd != self.settings.simd {
+            self.factor_valid = false;
+        }
+        self.settings = settings;
+        self.factor.set_simd(settings.simd);
+    }
+
     // ---------------------------------------------------------------- data
 
     /// Copies the lower triangle of `H`, mirrored, and checks it (the
@@ -215,7 +234,7 @@ impl Core {
         // Row sums of |H| for the tolerances; a NaN or inf makes one of them
         // non-finite, and the first such entry of the caller's lower triangle
         // is reported.
-        linalg::copy_mirrored(&mut self.h, h, n, &mut self.habs);
+        copy_mirrored(self.settings.simd, &mut self.h, h, n, &mut self.habs);
         if !self.habs[..n].iter().all(|v| v.is_finite()) {
             for j in 0..n {
                 let src = &h[j * n + j..j * n + n];
@@ -374,9 +393,9 @@ impl Core {
         if p == 0 {
             // Then the Lagrangian gradient is the gradient: `res` serves as
             // both, and is read as the gradient where `p = 0`.
-            linalg::gemv(&self.h, n, &self.x, &self.d, &mut self.res);
+            gemv(self.settings.simd, &self.h, n, &self.x, &self.d, &mut self.res);
         } else {
-            linalg::gemv(&self.h, n, &self.x, &self.d, &mut self.g);
+            gemv(self.settings.simd, &self.h, n, &self.x, &self.d, &mut self.g);
             self.res[..n].copy_from_slice(&self.g[..n]);
         }
         self.scales();
@@ -411,7 +430,7 @@ impl Core {
     /// hence the rounding error of `g_i`, at O(n) instead of O(n^2).
     fn scales(&mut self) {
         let n = self.n;
-        let xmax = linalg::max_abs(&self.x[..n]);
+        let xmax = max_abs(&self.x[..n]);
         for ((s, ha), d) in self.s[..n].iter_mut().zip(&self.habs[..n]).zip(&self.d[..n]) {
             *s = ha * xmax + d.abs();
         }
@@ -480,12 +499,12 @@ impl Core {
             self.y[c] = self.r[c] + dot(mc, &self.u[..f]);
         }
         if let Err(QpError::NotPositiveDefinite { index, .. }) =
-            linalg::cholesky_mapped(&mut self.schur, p, p, ldp, |k| k, None)
+            cholesky_mapped(self.settings.simd, &mut self.schur, p, p, ldp, |k| k, None)
         {
             return Err(QpError::RankDeficient { row: index });
         }
-        linalg::solve_lower_in_place(&self.schur, p, ldp, &mut self.y);
-        linalg::solve_upper_in_place(&self.schur, p, ldp, &mut self.y);
+        solve_lower_in_place(&self.schur, p, ldp, &mut self.y);
+        solve_upper_in_place(&self.schur, p, ldp, &mut self.y);
         // step = L^{-T} (M y - u)
         let st = &mut self.step[..f];
         for (t, uk) in st.iter_mut().zip(&self.u[..f]) {
@@ -677,7 +696,7 @@ impl Core {
         }
     }
 
-    // --------------------------------------------------------------- paper
+    // ------------------------------------------------ primal-dual active set
 
     fn state_hash(&self) -> u64 {
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -694,13 +713,17 @@ impl Core {
         h
     }
 
-    /// The paper's block method (appendix, eq. 12-13). Returns `None` when it
-    /// cycles (a working set repeats) or exhausts its budget, leaving `x`
-    /// clamped into the bounds and `state` as the last working set.
-    pub(crate) fn paper(&mut self, iters: &mut usize) -> Result<Option<Status>, QpError> {
+    /// The paper's block method (appendix, eq. 12-13), the primal-dual
+    /// active set. Returns `None` when it cycles (a working set repeats) or
+    /// exhausts its budget, leaving `x` clamped into the bounds and `state`
+    /// as the last working set.
+    pub(crate) fn primal_dual_active_set(
+        &mut self,
+        iters: &mut usize,
+    ) -> Result<Option<Status>, QpError> {
         let n = self.n;
         let tk = self.tol_k();
-        for seen in 0..self.settings.paper_max_iter {
+        for seen in 0..self.settings.pdas_max_iter {
             // The factor of this working set, with the gradient refreshed
             // first; then the free-block solve (eq. 12) with iterative
             // refinement.
@@ -782,8 +805,9 @@ impl Core {
             z[i] = res[i] * HELD[st] + 0.0;
             wrong[i] = z[i] * WRONG_SIGN[st];
         }
-        let [stationarity, feasibility, complementarity, dual_sign, obj] =
-            linalg::kkt_measures(linalg::KktRows {
+        let [stationarity, feasibility, complementarity, dual_sign, obj] = kkt_measures(
+            self.settings.simd,
+            KktRows {
                 x: &self.x[..n],
                 lo: &self.lo[..n],
                 hi: &self.hi[..n],
@@ -792,7 +816,8 @@ impl Core {
                 wrong,
                 g,
                 d: &self.d[..n],
-            });
+            },
+        );
         let mut kkt = Kkt { stationarity, feasibility, complementarity, dual_sign };
         for k in 0..p {
             kkt.feasibility = kkt.feasibility.max(self.r[k].abs());
@@ -814,12 +839,12 @@ impl Core {
     pub(crate) fn solve_prepared(
         &mut self,
         mut iters: usize,
-        use_paper: bool,
+        use_pdas: bool,
     ) -> Result<&Solution, QpError> {
         let budget = self.settings.iter_budget(self.n) + iters;
         let mut fell_back = false;
-        if use_paper {
-            if let Some(st) = self.paper(&mut iters)? {
+        if use_pdas {
+            if let Some(st) = self.primal_dual_active_set(&mut iters)? {
                 self.finish(st, iters, false);
                 return Ok(&self.sol);
             }

@@ -97,6 +97,20 @@
 //! everywhere else. A baseline x86-64 build therefore uses AVX2 where the
 //! CPU has it. The two paths differ only in rounding.
 //!
+//! [`Settings::simd`] set to [`Simd::Portable`] forces the two-lane path on
+//! any CPU, so that tests and benchmarks can run and compare both paths on
+//! a machine with AVX2 (one solver per path, side by side in one test
+//! binary; the "(portable)" rows of the benchmarks). It is a setting of each
+//! solver rather than a process-wide switch because the test harness runs
+//! tests on parallel threads of one process: a global flag set by one test
+//! would move the solves of every other test running at that moment to the
+//! other path, and a binary could compare the paths only by running its
+//! tests one at a time. It costs nothing measurable on the hot path: each
+//! kernel call tests one byte of the settings, a branch that always goes
+//! the same way, before the CPU check it already makes (a cached atomic
+//! load). [`cholesky_in_place`], which takes no settings, always runs the
+//! widest path.
+//!
 //! At MPC sizes (tens of variables) a solve waits on dependency chains
 //! more than on arithmetic, so the kernels order their work to keep those
 //! chains short: the backward solve adds the unknowns found last at the end
@@ -114,16 +128,22 @@
 //! anything), and at these sizes their mispredictions cost more than the
 //! work around them.
 //!
-//! # The paper's method ([`Method::Paper`])
+//! # The paper's method: primal-dual active set ([`Method::PrimalDualActiveSet`])
 //!
-//! The block method of the paper's appendix (eq. 12-13): solve the free
-//! block, saturate *every* violated bound and release *every* bound whose
-//! gradient has the wrong sign at once, repeat. It is the primal-dual active
-//! set / Newton-min iteration, fast when `H` is close to an M-matrix, but it
-//! can cycle otherwise: on the 3 x 3 example of
-//! `tests/paper.rs` (`H = B^T B + 0.01 I`, kappa = 8.5e2, mixed-sign
+//! The block method of the paper's appendix (Santos, Chemori, Gouttefarde,
+//! ICRA 2020, eq. 12-13): solve the free block, saturate *every* violated
+//! bound and release *every* bound whose gradient has the wrong sign at
+//! once, repeat. That is the primal-dual active set strategy of
+//! Hintermüller, Ito and Kunisch (SIAM J. Optim. 13(3), 2002), studied for
+//! box constraints by Kunisch and Rendl (SIAM J. Optim. 14(1), 2003): the
+//! next working set holds the free variables that violate a bound and the
+//! held ones whose multiplier has the right sign, all decided from the same
+//! iterate, which makes it a semismooth Newton method on the
+//! complementarity conditions. It is fast when `H` is close to an M-matrix,
+//! but it can cycle otherwise: on the 3 x 3 example of
+//! `tests/problems/pdas.rs` (`H = B^T B + 0.01 I`, kappa = 8.5e2, mixed-sign
 //! off-diagonals) it cycles through `{} -> {x0} -> {x0, x1, x2} -> {x2} -> {x0}`. A
-//! repeated working set (or [`Settings::paper_max_iter`]) is detected, and
+//! repeated working set (or [`Settings::pdas_max_iter`]) is detected, and
 //! the solve falls back to the active-set method from the last iterate
 //! clamped into the bounds, with [`Solution::fell_back`] set.
 //!
@@ -147,9 +167,9 @@ mod boxqp;
 mod core;
 mod equality;
 mod error;
+mod factor;
 mod feasibility;
-mod lanes;
-mod linalg;
+mod kernels;
 mod types;
 mod validate;
 
@@ -157,8 +177,8 @@ pub use boxqp::BoxQp;
 pub use equality::EqualityQp;
 pub use error::QpError;
 pub use feasibility::{Certificate, Feasibility, FeasibilityResult};
-pub use linalg::cholesky_in_place;
-pub use types::{BoundState, Kkt, Method, Settings, Solution, Status, WarmStart};
+pub use kernels::cholesky_in_place;
+pub use types::{BoundState, Kkt, Method, Settings, Simd, Solution, Status, WarmStart};
 pub use validate::check_symmetric;
 
 /// Common interface of the QP solvers: change data in place, re-solve.

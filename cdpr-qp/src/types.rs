@@ -10,21 +10,39 @@ pub enum Method {
     /// bound enters or leaves per iteration, finite termination.
     #[default]
     ActiveSet,
-    /// The paper's block method (appendix, eq. 12-13): free-block solve, then
-    /// saturate every violated bound and release every bound whose gradient
-    /// has the wrong sign, all at once. It can cycle; when it does the solver
-    /// falls back to [`Method::ActiveSet`] and sets
+    /// The paper's block method (Santos, Chemori, Gouttefarde, ICRA 2020,
+    /// appendix, eq. 12-13), the primal-dual active set strategy
+    /// (Hintermüller, Ito, Kunisch 2002; Kunisch, Rendl 2003): free-block
+    /// solve, then saturate every violated bound and release every bound
+    /// whose gradient has the wrong sign, all at once. It can cycle; when it
+    /// does the solver falls back to [`Method::ActiveSet`] and sets
     /// [`Solution::fell_back`]. Only meaningful for box QPs: the equality
     /// solver always uses the active-set method.
-    Paper,
+    PrimalDualActiveSet,
+}
+
+/// The register width of the dense kernels (see the crate docs,
+/// "Kernels").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+#[non_exhaustive]
+pub enum Simd {
+    /// The widest this CPU has (the default): four lanes with fused
+    /// multiply-adds on x86-64 with AVX2 and FMA, two lanes elsewhere.
+    #[default]
+    Auto,
+    /// Two lanes (SSE2 on x86-64, NEON on aarch64) on any CPU: the path of
+    /// every CPU without AVX2, forced, so that tests and benchmarks can run
+    /// and compare it on a machine that has AVX2. Results differ from
+    /// [`Simd::Auto`] on such a machine by rounding only.
+    Portable,
 }
 
 /// Solver settings. Build with [`Settings::default`] and the builder methods.
 ///
 /// ```
 /// use cdpr_qp::{Method, Settings};
-/// let s = Settings::default().method(Method::Paper).max_iter(200);
-/// assert_eq!(s.max_iter, 200);
+/// let s = Settings::default().method(Method::PrimalDualActiveSet).max_iter(200);
+/// assert_eq!(s.max_iter, Some(200));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
@@ -32,8 +50,8 @@ pub struct Settings {
     /// Algorithm for box QPs.
     pub method: Method,
     /// Maximum number of iterations (linear solves with the free block,
-    /// refinement steps included). `0` means `10 n + 100`.
-    pub max_iter: usize,
+    /// refinement steps included). `None` (the default): `10 n + 100`.
+    pub max_iter: Option<usize>,
     /// Maximum iterative-refinement steps per working set (default 3).
     pub max_refine: usize,
     /// Tolerance factor `c`: a residual or multiplier counts as zero when it
@@ -41,24 +59,28 @@ pub struct Settings {
     /// (plus `|A^T| |y|`) bounds the rounding error of that very quantity.
     /// Default 4.
     pub tol_factor: f64,
-    /// Iteration budget of [`Method::Paper`] before it is declared cycling
-    /// (default 50). A repeated working set is detected earlier.
-    pub paper_max_iter: usize,
+    /// Iteration budget of [`Method::PrimalDualActiveSet`] before it is
+    /// declared cycling (default 50). A repeated working set is detected
+    /// earlier.
+    pub pdas_max_iter: usize,
     /// Relative tolerance on the phase-1 infeasibility (sum of artificial
     /// variables over the row scales) under which `A x = b` counts as
     /// satisfied. Default `1e-9`.
     pub feas_tol: f64,
+    /// Register width of the dense kernels (default [`Simd::Auto`]).
+    pub simd: Simd,
 }
 
 impl Default for Settings {
     fn default() -> Self {
         Self {
             method: Method::ActiveSet,
-            max_iter: 0,
+            max_iter: None,
             max_refine: 3,
             tol_factor: 4.0,
-            paper_max_iter: 50,
+            pdas_max_iter: 50,
             feas_tol: 1e-9,
+            simd: Simd::Auto,
         }
     }
 }
@@ -69,9 +91,9 @@ impl Settings {
         self.method = m;
         self
     }
-    /// Sets [`Settings::max_iter`].
+    /// Sets [`Settings::max_iter`] to `k`.
     pub fn max_iter(mut self, k: usize) -> Self {
-        self.max_iter = k;
+        self.max_iter = Some(k);
         self
     }
     /// Sets [`Settings::max_refine`].
@@ -84,9 +106,9 @@ impl Settings {
         self.tol_factor = c;
         self
     }
-    /// Sets [`Settings::paper_max_iter`].
-    pub fn paper_max_iter(mut self, k: usize) -> Self {
-        self.paper_max_iter = k;
+    /// Sets [`Settings::pdas_max_iter`].
+    pub fn pdas_max_iter(mut self, k: usize) -> Self {
+        self.pdas_max_iter = k;
         self
     }
     /// Sets [`Settings::feas_tol`].
@@ -94,8 +116,13 @@ impl Settings {
         self.feas_tol = t;
         self
     }
+    /// Sets [`Settings::simd`].
+    pub fn simd(mut self, simd: Simd) -> Self {
+        self.simd = simd;
+        self
+    }
     pub(crate) fn iter_budget(&self, n: usize) -> usize {
-        if self.max_iter == 0 { 10 * n + 100 } else { self.max_iter }
+        self.max_iter.unwrap_or(10 * n + 100)
     }
 }
 
@@ -248,7 +275,8 @@ impl Solution {
     pub fn iterations(&self) -> usize {
         self.iterations
     }
-    /// Whether [`Method::Paper`] cycled and the active-set method finished.
+    /// Whether [`Method::PrimalDualActiveSet`] cycled and the active-set
+    /// method finished.
     pub fn fell_back(&self) -> bool {
         self.fell_back
     }
@@ -259,5 +287,18 @@ impl Solution {
     /// `1/2 x^T H x + d^T x`.
     pub fn objective(&self) -> f64 {
         self.objective
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Settings;
+
+    #[test]
+    fn iteration_budget_is_the_default_only_when_unset() {
+        assert_eq!(Settings::default().iter_budget(24), 340);
+        assert_eq!(Settings::default().max_iter(7).iter_budget(24), 7);
+        // Zero is a budget of its own, not a stand-in for the default.
+        assert_eq!(Settings::default().max_iter(0).iter_budget(24), 0);
     }
 }

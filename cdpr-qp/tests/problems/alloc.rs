@@ -1,12 +1,9 @@
 //! Real-time shape: after construction no solve allocates. The counting
 //! global allocator of `allocation-counter` sees every allocation of this
 //! thread inside `measure`.
-#![allow(missing_docs)]
 
-mod common;
-
+use crate::common::*;
 use cdpr_qp::{BoundState, BoxQp, EqualityQp, Feasibility, Method, QpSolver, Settings, WarmStart};
-use common::*;
 
 #[test]
 fn box_solves_do_not_allocate() {
@@ -14,7 +11,8 @@ fn box_solves_do_not_allocate() {
     let problems: Vec<_> = (0..5).map(|_| cdpr_problem(4, 1e6, &mut rng)).collect();
     let small = cdpr_problem(2, 1e4, &mut rng);
     let mut qp = BoxQp::new(64);
-    let mut paper = BoxQp::with_settings(64, Settings::default().method(Method::Paper));
+    let mut paper =
+        BoxQp::with_settings(64, Settings::default().method(Method::PrimalDualActiveSet));
     let cyc_h = [18.01, 13.0, -13.0, 13.0, 10.01, -11.0, -13.0, -11.0, 14.01];
     let free = [BoundState::Free; 3];
     let info = allocation_counter::measure(|| {

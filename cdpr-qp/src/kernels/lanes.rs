@@ -1,12 +1,14 @@
 //! The vector width of the dense kernels, chosen at run time.
 //!
-//! Every kernel in [`linalg`](crate::linalg) is written once, generic over
+//! Every kernel in [`kernels`](crate::kernels) is written once, generic over
 //! [`Lanes`], and entered through [`dispatch!`]: on an x86-64 CPU with
 //! AVX2 and FMA (nearly every one since 2013) it runs on [`Quads`], four
 //! rows per register and fused multiply-adds, compiled for those features
 //! by `pulp`'s safe `vectorize`; everywhere else on [`Pairs`], the portable
 //! SSE2 / NEON pairs of `wide`. The check is one cached load per kernel
 //! call, so a binary built for baseline x86-64 still runs the wide kernels.
+//! [`Simd::Portable`](crate::Simd::Portable) skips it and takes the pairs
+//! on any CPU.
 //!
 //! The two paths differ only in rounding (fused or separate multiply-add),
 //! which every tolerance of the crate already accounts for.
@@ -277,35 +279,69 @@ impl Lanes for Quads {
 }
 
 /// Runs `$body` with `$l` bound to the widest [`Lanes`] this CPU has,
-/// compiled for that CPU's features. Expands to an expression (the value of
-/// `$body`).
+/// compiled for that CPU's features, or to [`Pairs`] whatever the CPU when
+/// `$simd` is [`Simd::Portable`](crate::Simd::Portable). Expands to an
+/// expression (the value of `$body`).
 ///
 /// The features reach only code inlined into `pulp`'s `vectorize`: so the
 /// closure is `#[inline(always)]` (a large kernel body once made LLVM keep
 /// it out of line, and every intrinsic then ran as a function call), and
 /// `$body` must only call `#[inline(always)]` code.
 macro_rules! dispatch {
-    (|$l:ident| $body:expr) => {{
+    ($simd:expr, |$l:ident| $body:expr) => {{
+        // The switch first: a byte of the settings, tested before the
+        // CPU's features are read (a cached atomic load in `pulp`).
         #[cfg(target_arch = "x86_64")]
-        let wide = pulp::x86::V3::try_new();
+        let wide = match $simd {
+            $crate::Simd::Auto => pulp::x86::V3::try_new(),
+            $crate::Simd::Portable => None,
+        };
         #[cfg(not(target_arch = "x86_64"))]
-        let wide: Option<core::convert::Infallible> = None;
+        let wide: Option<core::convert::Infallible> = {
+            let _: $crate::Simd = $simd;
+            None
+        };
         match wide {
             #[cfg(target_arch = "x86_64")]
             Some(v3) => v3.vectorize(
                 #[inline(always)]
                 || {
-                    let $l = $crate::lanes::Quads(v3);
+                    let $l = $crate::kernels::lanes::Quads(v3);
                     $body
                 },
             ),
             #[cfg(not(target_arch = "x86_64"))]
             Some(never) => match never {},
             None => {
-                let $l = $crate::lanes::Pairs;
+                let $l = $crate::kernels::lanes::Pairs;
                 $body
             }
         }
     }};
 }
 pub(crate) use dispatch;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Simd;
+
+    #[inline(always)]
+    fn lanes_of<L: Lanes>(_: L) -> usize {
+        L::W
+    }
+
+    fn width(simd: Simd) -> usize {
+        dispatch!(simd, |l| lanes_of(l))
+    }
+
+    #[test]
+    fn portable_switch_takes_the_pairs() {
+        assert_eq!(width(Simd::Portable), 2);
+        #[cfg(target_arch = "x86_64")]
+        let widest = if pulp::x86::V3::try_new().is_some() { 4 } else { 2 };
+        #[cfg(not(target_arch = "x86_64"))]
+        let widest = 2;
+        assert_eq!(width(Simd::Auto), widest);
+    }
+}
