@@ -43,26 +43,26 @@
 //! state and the backends that know it), [`stall`] (injected controller stalls),
 //! [`replay`] (a recorded log as a backend), [`simulate`](mod@simulate) (a run in one
 //! call), [`scenario`] (the scenario files and the paper's experiments), [`experiments`]
-//! (a scenario run with a controller, and its report), [`rng`] (the seeded noise).
+//! (a scenario run with a controller, and its report). The sensor noise comes from
+//! [`Rng`] (`cdpr-rng`), seeded per run.
 #![forbid(unsafe_code)]
 
 pub mod error;
 pub mod experiments;
 pub mod plant;
 pub mod replay;
-pub mod rng;
 pub mod scenario;
 pub mod simulate;
 pub mod stall;
 pub mod truth;
 
+pub use cdpr_rng::Rng;
 pub use error::{LogError, Result, SimError};
 pub use plant::{
     EncoderSettings, Fault, LoadPinSettings, MotorSettings, Payload, PlantEvent, PlantSettings,
     SimPlant, resting_tensions,
 };
 pub use replay::{ReplayBackend, ReplayFrame};
-pub use rng::Rng;
 pub use scenario::Scenario;
 pub use simulate::{SimBackend, SimulationSettings, Timing, run_with_truth, sim_backend, simulate};
 pub use stall::StallingController;

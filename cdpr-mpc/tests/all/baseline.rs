@@ -1,7 +1,7 @@
 //! The computed-torque baseline: sign conventions, orientation error, closed-loop tracking
 //! and the paper's failure mode.
 
-
+use crate::common::*;
 use cdpr_kinematics::TdMethod;
 use cdpr_model::pose::{euler_xyz_from_rotation, rotation_from_euler_xyz};
 use cdpr_mpc::{
@@ -9,7 +9,6 @@ use cdpr_mpc::{
     SettingsError, SolveStatus,
 };
 use cdpr_qp::{Feasibility, FeasibilityResult};
-use crate::common::*;
 use nalgebra::{Rotation3, Vector3};
 
 fn input<'a>(
@@ -48,11 +47,10 @@ fn tensions_produce_the_reference_acceleration() {
 #[test]
 fn orientation_error_is_the_base_frame_rotation_vector() {
     let ct = ComputedTorque::new(hrpcable(), ComputedTorqueSettings::default()).unwrap();
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     for _ in 0..50 {
         let psi = rng.v6([-0.5; 6], [0.5; 6]).fixed_rows::<3>(0).into_owned();
-        let v =
-            Vector3::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0));
+        let v = Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
         let r = rotation_from_euler_xyz(&psi);
         let rd = Rotation3::from_scaled_axis(v).matrix() * r;
         let psi_d = euler_xyz_from_rotation(&rd);

@@ -1,12 +1,11 @@
 //! The MPC in a model-based closed loop: the robot's forward dynamics integrated by RK4 with
 //! the command held over each sampling period.
 
-
+use crate::common::*;
 use cdpr_kinematics::trajectory::TrajectorySample;
 use cdpr_model::Robot;
 use cdpr_mpc::{Controller, ControllerInput, ControllerOutput, Mpc, MpcSettings, SolveStatus};
 use cdpr_qp::{Feasibility, FeasibilityResult};
-use crate::common::*;
 
 /// Runs `steps` sampling periods tracking `reference(time)`; returns the commands and the
 /// final state.

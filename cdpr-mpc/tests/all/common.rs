@@ -168,17 +168,17 @@ pub fn integrate(robot: &Robot<6, 8>, x: &mut V6, t: &mut V6, tau: &V8, dt: f64,
     }
 }
 
-/// A deterministic pseudo-random generator for test data (xorshift).
-pub struct Rng(pub u64);
+/// The workspace's one seeded generator (`cdpr-rng`), for test data.
+pub use cdpr_rng::Rng;
 
-impl Rng {
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    pub fn v6(&mut self, lo: [f64; 6], hi: [f64; 6]) -> V6 {
-        V6::from_fn(|i, _| self.uniform(lo[i], hi[i]))
+/// Random pattern vectors from [`Rng`].
+pub trait RandomVectors {
+    /// A 6-vector uniform in the box `[lo, hi)`.
+    fn v6(&mut self, lo: [f64; 6], hi: [f64; 6]) -> V6;
+}
+
+impl RandomVectors for Rng {
+    fn v6(&mut self, lo: [f64; 6], hi: [f64; 6]) -> V6 {
+        V6::from_fn(|i, _| self.range(lo[i], hi[i]))
     }
 }

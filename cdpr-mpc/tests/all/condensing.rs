@@ -1,9 +1,8 @@
 //! The condensed prediction and the QP data against independent dense constructions.
 
-
+use crate::common::*;
 use cdpr_mpc::prediction::{HorizonCoefficients, Linearisation};
 use cdpr_mpc::{Controller, Mpc, MpcSettings};
-use crate::common::*;
 use nalgebra::{DMatrix, DVector};
 
 fn random_state(rng: &mut Rng) -> (V6, V6) {
@@ -22,14 +21,14 @@ fn max_rel(a: &[f64], b: &[f64]) -> f64 {
 #[test]
 fn condensed_prediction_matches_rollout() {
     let robot = hrpcable();
-    let mut rng = Rng(0x9e3779b97f4a7c15);
+    let mut rng = Rng::new(0x9e3779b97f4a7c15);
     for &(hp, hc) in &[(6, 3), (6, 6), (9, 1), (12, 5), (4, 4)] {
         for _ in 0..8 {
             let (x, t) = random_state(&mut rng);
-            let dt = rng.uniform(0.002, 0.02);
+            let dt = rng.range(0.002, 0.02);
             let lin = Linearisation::new(&robot, dt, &x, &t).unwrap();
             let (dy, e, f) = lin.dense_prediction(&HorizonCoefficients::new(hp, hc));
-            let u = DVector::from_fn(8 * hc, |_, _| rng.uniform(100.0, 400.0));
+            let u = DVector::from_fn(8 * hc, |_, _| rng.range(100.0, 400.0));
             let predicted = &dy + &e * &u + &f;
 
             let (a, b, v) = dense_abv(&robot, dt, &x, &t);
@@ -63,7 +62,7 @@ fn condensed_prediction_matches_rollout() {
 
 fn check_qp_data(hp: usize, hc: usize, per_step: bool, seed: u64) {
     let robot = hrpcable();
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let (x, t) = random_state(&mut rng);
     let dt = 0.01;
     let mut settings = MpcSettings::<6, 8>::paper().horizons(hp, hc).sampling_time(dt);
@@ -79,8 +78,8 @@ fn check_qp_data(hp: usize, hc: usize, per_step: bool, seed: u64) {
     } else {
         paper_ky(hp)
     };
-    let ku: Vec<f64> = (0..8).map(|_| rng.uniform(1e-3, 1e-2)).collect();
-    let kdu = rng.uniform(0.05, 1.0);
+    let ku: Vec<f64> = (0..8).map(|_| rng.range(1e-3, 1e-2)).collect();
+    let kdu = rng.range(0.05, 1.0);
     settings = settings.tension_weights(V8::from_column_slice(&ku)).tension_step_weight(kdu);
     let mut mpc = Mpc::new(robot.clone(), settings).unwrap();
     let reference: Vec<_> = (0..hp)
@@ -89,7 +88,7 @@ fn check_qp_data(hp: usize, hc: usize, per_step: bool, seed: u64) {
             sample(k as f64, p, rng.v6([-0.2; 6], [0.2; 6]))
         })
         .collect();
-    let tau_prev = V8::from_fn(|_, _| rng.uniform(100.0, 300.0));
+    let tau_prev = V8::from_fn(|_, _| rng.range(100.0, 300.0));
     mpc.linearise(&x, &t).unwrap();
     mpc.condense(&reference, &tau_prev).unwrap();
 

@@ -1,13 +1,12 @@
 //! The safety contract: commands always finite and within the limits, typed errors for bad
 //! input and settings, the iteration limit flagged, no allocation per step.
 
-
+use crate::common::*;
 use cdpr_mpc::{
     ControlError, Controller, ControllerInput, LimitProblem, Mpc, MpcSettings, PreviousTensions,
     SettingsError, SolveStatus,
 };
 use cdpr_qp::Method;
-use crate::common::*;
 use proptest::prelude::*;
 
 proptest! {

@@ -110,11 +110,7 @@ mod tests {
     #[test]
     fn kkt_measures_match_naive() {
         fn check<L: Lanes>(l: L) {
-            let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-            let mut rnd = move || {
-                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((seed >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
-            };
+            let mut rnd = uniform(0x9e37_79b9_7f4a_7c15);
             for n in 0..=13 {
                 // Bounds sometimes missing, points inside, on and (by
                 // rounding) just outside them, multipliers of both signs

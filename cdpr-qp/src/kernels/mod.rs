@@ -87,11 +87,8 @@ pub(crate) mod testing {
 
     /// A seeded generator of uniform numbers in `[-0.5, 0.5)`.
     pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
-        }
+        let mut rng = cdpr_rng::Rng::new(seed);
+        move || rng.uniform() - 0.5
     }
 
     /// `M^T M + I / 2` for a random `n x n` `M`: symmetric positive

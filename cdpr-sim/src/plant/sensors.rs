@@ -6,7 +6,7 @@ use cdpr_hw::error::{finite, non_negative, positive};
 use cdpr_hw::hardware::TensionReading;
 use nalgebra::SVector;
 
-use crate::rng::Rng;
+use cdpr_rng::Rng;
 
 /// The load pins.
 #[derive(Debug, Clone, Copy, PartialEq)]

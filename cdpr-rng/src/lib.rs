@@ -1,8 +1,30 @@
-//! A small seeded random number generator: xoshiro256++ seeded by SplitMix64, with
-//! Box-Muller normals.
+//! The seeded random number generator of the cdpr crates: xoshiro256++ (Blackman and
+//! Vigna 2019) seeded by SplitMix64 (Steele, Lea, Flood 2014), with Box-Muller normals.
 //!
-//! Kept in the crate (a few lines, no dependency) so that the same seed gives the same
-//! stream on every platform and every version: the simulator's logs must be reproducible.
+//! One generator serves the simulator's sensor noise (`cdpr-sim`), the random test data
+//! of every crate and the examples, so that a seed names the same stream everywhere and
+//! on every platform: a simulator log must be reproducible from its seed, and a failing
+//! property test from its printed inputs. It is a few lines with no dependency, kept here
+//! rather than taken from a general crate so that the stream can never change under a
+//! version bump.
+//!
+//! ```
+//! use cdpr_rng::Rng;
+//!
+//! let mut a = Rng::new(7);
+//! let mut b = Rng::new(7);
+//! let x = a.range(-1.0, 2.0);
+//! assert!((-1.0..2.0).contains(&x));
+//! assert_eq!(x, b.range(-1.0, 2.0)); // same seed, same stream
+//! # #[cfg(feature = "std")]
+//! assert!(a.normal().is_finite());
+//! ```
+//!
+//! Without the default `std` feature the crate builds for `no_std` targets, without
+//! [`Rng::normal`] (it needs std's `ln`, `sqrt` and `sin_cos`; a `libm` port could round
+//! differently in the last bit, and the stream must not depend on the build).
+#![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
 
 /// SplitMix64 (Steele, Lea, Flood 2014): expands a 64-bit seed into xoshiro's state.
 fn splitmix64(state: &mut u64) -> u64 {
@@ -48,7 +70,19 @@ impl Rng {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
+    /// Uniform in `[lo, hi)` (`lo` when the interval is empty).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+
+    /// A uniform index in `0..n` (`n > 0`), by Lemire's multiply-shift (bias below
+    /// `n / 2^64`).
+    pub fn index(&mut self, n: usize) -> usize {
+        ((self.next_u64() as u128 * n as u128) >> 64) as usize
+    }
+
     /// Standard normal by the Box-Muller transform.
+    #[cfg(feature = "std")]
     pub fn normal(&mut self) -> f64 {
         if let Some(z) = self.spare.take() {
             return z;
@@ -86,6 +120,21 @@ mod tests {
     }
 
     #[test]
+    fn ranges_and_indices_stay_in_bounds_and_cover_them() {
+        let mut r = Rng::new(3);
+        let mut seen = [0usize; 7];
+        for _ in 0..7000 {
+            let x = r.range(-2.0, 5.0);
+            assert!((-2.0..5.0).contains(&x), "{x}");
+            seen[r.index(7)] += 1;
+        }
+        // Each of 7 bins expects 1000 draws (sd 30): all within 5 sd.
+        assert!(seen.iter().all(|&c| (850..1150).contains(&c)), "{seen:?}");
+        assert_eq!(r.range(1.5, 1.5), 1.5);
+    }
+
+    #[cfg(feature = "std")]
+    #[test]
     fn normals_have_unit_moments_and_same_seed_same_stream() {
         let mut r = Rng::new(42);
         let n = 200_000;
@@ -105,9 +154,9 @@ mod tests {
         let mut a = Rng::new(7);
         let mut b = Rng::new(7);
         let mut c = Rng::new(8);
-        let va: Vec<f64> = (0..10).map(|_| a.normal()).collect();
-        let vb: Vec<f64> = (0..10).map(|_| b.normal()).collect();
-        let vc: Vec<f64> = (0..10).map(|_| c.normal()).collect();
+        let va: [f64; 10] = core::array::from_fn(|_| a.normal());
+        let vb: [f64; 10] = core::array::from_fn(|_| b.normal());
+        let vc: [f64; 10] = core::array::from_fn(|_| c.normal());
         assert_eq!(va, vb);
         assert_ne!(va, vc);
     }
