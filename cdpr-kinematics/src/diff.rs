@@ -15,65 +15,94 @@
 //! swivel `gammadot e_z x (C - a)` for the pulley model (the motion of C along the pulley
 //! is along u and drops out).
 
-use cdpr_model::Robot;
-use nalgebra::{SMatrix, SVector, Vector3};
+use cdpr_model::{CableAllocator, CablePoints, CableVector, GenericRobot, WrenchMatrix};
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, SVector, U1, Vector3};
 
 use crate::error::{Result, check_finite};
-use crate::ik::{CableGeometry, KinematicModel, cable_geometry};
+use crate::ik::{GenericCableGeometry, KinematicModel, cable_geometry};
+use crate::linalg::product_to;
 
-/// Lengths, velocities and accelerations of the cables at one state.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CableKinematics<const M: usize> {
+/// Lengths, velocities and accelerations of the cables at one state, for cables counted
+/// by the nalgebra dimension `M` ([`CableKinematics<M>`] for a fixed m,
+/// [`DynCableKinematics`] for one known at run time).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenericCableKinematics<M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
     /// Cable lengths `l` (m).
-    pub lengths: SVector<f64, M>,
+    pub lengths: CableVector<M>,
     /// Cable velocities `ldot` (m/s).
-    pub velocities: SVector<f64, M>,
+    pub velocities: CableVector<M>,
     /// Cable accelerations `lddot` (m/s^2).
-    pub accelerations: SVector<f64, M>,
+    pub accelerations: CableVector<M>,
 }
 
+/// [`GenericCableKinematics`] of m cables fixed at compile time (arrays, `Copy`).
+pub type CableKinematics<const M: usize> = GenericCableKinematics<Const<M>>;
+/// [`GenericCableKinematics`] of a cable count known at run time.
+pub type DynCableKinematics = GenericCableKinematics<Dyn>;
+
+impl<const M: usize> Copy for CableKinematics<M> {}
+
 /// `ldot = -W^T t`.
-pub fn cable_velocities<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+pub fn cable_velocities<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
     x: &SVector<f64, N>,
     twist: &SVector<f64, N>,
-) -> Result<SVector<f64, M>> {
+) -> Result<CableVector<M>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     check_finite("twist", twist.iter())?;
     let w = cable_geometry(robot, model, x)?.wrench_matrix(robot);
     Ok(-(w.transpose() * twist))
 }
 
 /// The Jacobian `J = dl/dx = -W^T T(psi)` (m x n) in pose-vector (Euler-rate) coordinates.
-pub fn length_jacobian<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+pub fn length_jacobian<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
     x: &SVector<f64, N>,
-) -> Result<SMatrix<f64, M, N>> {
+) -> Result<OMatrix<f64, M, Const<N>>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     let geometry = cable_geometry(robot, model, x)?;
     Ok(jacobian_from(robot, &geometry, x))
 }
 
 /// `-W^T T` from an already computed geometry.
-pub(crate) fn jacobian_from<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
-    geometry: &CableGeometry<M>,
+pub(crate) fn jacobian_from<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
+    geometry: &GenericCableGeometry<M>,
     x: &SVector<f64, N>,
-) -> SMatrix<f64, M, N> {
-    -(geometry.wrench_matrix(robot).transpose() * robot.twist_from_pose_rate_matrix(x))
+) -> OMatrix<f64, M, Const<N>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    let w = geometry.wrench_matrix(robot);
+    let mut j = OMatrix::<f64, M, Const<N>>::zeros_generic(robot.cable_dim(), Const::<N>);
+    product_to(&w.transpose(), &robot.twist_from_pose_rate_matrix(x), &mut j);
+    -j
 }
 
 /// Unit-vector rates `udot_i` for the spatial twist `(v, omega)`.
-fn unit_rates<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+fn unit_rates<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
-    geometry: &CableGeometry<M>,
+    geometry: &GenericCableGeometry<M>,
     v: &Vector3<f64>,
     omega: &Vector3<f64>,
-) -> [Vector3<f64>; M] {
+) -> CablePoints<M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     let anchors = robot.anchors();
     let cables = &robot.model().cables;
-    core::array::from_fn(|i| {
+    CablePoints::from_fn_generic(robot.cable_dim(), U1, |i, _| {
         let u = geometry.units[i];
         let b_dot = v + omega.cross(&geometry.rotated_attachments[i]);
         let c_dot = match (model, cables[i].pulley.as_ref()) {
@@ -97,29 +126,36 @@ fn unit_rates<const N: usize, const M: usize>(
 }
 
 /// The time derivative of the wrench matrix along the twist, `Wdot` (n x m).
-pub fn wrench_matrix_rate<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+pub fn wrench_matrix_rate<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
     x: &SVector<f64, N>,
     twist: &SVector<f64, N>,
-) -> Result<SMatrix<f64, N, M>> {
+) -> Result<WrenchMatrix<N, M>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     check_finite("twist", twist.iter())?;
     let geometry = cable_geometry(robot, model, x)?;
     Ok(wrench_rate_from(robot, model, &geometry, twist))
 }
 
-fn wrench_rate_from<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+fn wrench_rate_from<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
-    geometry: &CableGeometry<M>,
+    geometry: &GenericCableGeometry<M>,
     twist: &SVector<f64, N>,
-) -> SMatrix<f64, N, M> {
+) -> WrenchMatrix<N, M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     let t6 = robot.embed(twist);
     let v = Vector3::new(t6[0], t6[1], t6[2]);
     let omega = Vector3::new(t6[3], t6[4], t6[5]);
     let u_dot = unit_rates(robot, model, geometry, &v, &omega);
-    let mut w_dot = SMatrix::<f64, N, M>::zeros();
-    for i in 0..M {
+    let m = robot.cable_dim();
+    let mut w_dot = WrenchMatrix::<N, M>::zeros_generic(Const::<N>, m);
+    for i in 0..m.value() {
         let rb = geometry.rotated_attachments[i];
         let u = geometry.units[i];
         // d/dt [u; rb x u] with d(rb)/dt = omega x rb.
@@ -138,30 +174,36 @@ fn wrench_rate_from<const N: usize, const M: usize>(
 }
 
 /// Cable accelerations `lddot = -(Wdot^T t + W^T tdot)` for twist `t` and twist rate `tdot`.
-pub fn cable_accelerations<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+pub fn cable_accelerations<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
     x: &SVector<f64, N>,
     twist: &SVector<f64, N>,
     twist_rate: &SVector<f64, N>,
-) -> Result<SVector<f64, M>> {
+) -> Result<CableVector<M>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     Ok(cable_kinematics(robot, model, x, twist, twist_rate)?.accelerations)
 }
 
 /// Lengths, velocities and accelerations in one geometry evaluation.
-pub fn cable_kinematics<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+pub fn cable_kinematics<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
     x: &SVector<f64, N>,
     twist: &SVector<f64, N>,
     twist_rate: &SVector<f64, N>,
-) -> Result<CableKinematics<M>> {
+) -> Result<GenericCableKinematics<M>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     check_finite("twist", twist.iter())?;
     check_finite("twist_rate", twist_rate.iter())?;
     let geometry = cable_geometry(robot, model, x)?;
     let w = geometry.wrench_matrix(robot);
     let w_dot = wrench_rate_from(robot, model, &geometry, twist);
-    Ok(CableKinematics {
+    Ok(GenericCableKinematics {
         lengths: geometry.lengths,
         velocities: -(w.transpose() * twist),
         accelerations: -(w_dot.transpose() * twist + w.transpose() * twist_rate),

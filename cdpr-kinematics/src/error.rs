@@ -130,3 +130,9 @@ pub(crate) fn check_finite<'a>(
     }
     Ok(())
 }
+
+/// Fails with [`KinematicsError::Dimension`] unless `got == expected` (a vector of a
+/// run-time cable count that does not match the robot's).
+pub(crate) fn check_len(field: &'static str, got: usize, expected: usize) -> Result<()> {
+    if got == expected { Ok(()) } else { Err(KinematicsError::Dimension { field, expected, got }) }
+}

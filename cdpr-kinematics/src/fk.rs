@@ -7,7 +7,7 @@
 //! that does not reduce `|r|` (or a rank-deficient J, e.g. at an Euler singularity) hands
 //! over to a damped Levenberg-Marquardt step `(J^T J + lambda D) delta = J^T r`, with
 //! `D = diag(J^T J)`, whose damping grows tenfold until the residual decreases and shrinks
-//! again after each success. Everything is fixed-size: a solve allocates nothing.
+//! again after each success. With a fixed-size robot a solve allocates nothing.
 //!
 //! With exact lengths the residual goes to rounding level ([`FkStatus::Converged`]). With
 //! inconsistent (noisy) lengths the iteration stops at the least-squares pose when the
@@ -17,15 +17,16 @@
 //! [`WinchCalibration`] maps motor angles to lengths with the winch model
 //! `l = l_ref - (r_d / N_g) (q - q_ref)` (DESIGN section 2).
 
-use cdpr_model::Robot;
 use cdpr_model::pattern::MotionPattern;
 use cdpr_model::pose::wrap_angle;
-use nalgebra::{SMatrix, SVector};
+use cdpr_model::{CableAllocator, CableVector, GenericRobot};
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, SMatrix, SVector};
 
 use crate::diff::jacobian_from;
-use crate::error::{KinematicsError, Result, check_finite};
-use crate::ik::{KinematicModel, cable_geometry};
-use crate::linalg::Qr;
+use crate::error::{KinematicsError, Result, check_finite, check_len};
+use crate::ik::{GenericCableGeometry, KinematicModel, cable_geometry};
+use crate::linalg::{Qr, frobenius_norm, norm, norm_squared, product_to};
 
 /// Stopping rules and damping of [`ForwardKinematics`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -138,12 +139,16 @@ const RANK_TOLERANCE: f64 = 1e-10;
 const STATIONARY_DECREASE: f64 = 1e-10;
 
 /// The Levenberg-Marquardt step `(J^T J + lambda diag(J^T J)) delta = J^T r`.
-fn damped_step<const M: usize, const N: usize>(
-    j: &SMatrix<f64, M, N>,
+fn damped_step<const N: usize, M: Dim>(
+    j: &OMatrix<f64, M, Const<N>>,
     jtr: &SVector<f64, N>,
     damping: f64,
-) -> Option<SVector<f64, N>> {
-    let mut a = j.transpose() * j;
+) -> Option<SVector<f64, N>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    let mut a = SMatrix::<f64, N, N>::zeros();
+    product_to(&j.transpose(), j, &mut a);
     // A zero column (a coordinate the lengths do not see) still gets some damping.
     let floor = 1e-12 * (1.0 + a.diagonal().amax());
     for k in 0..N {
@@ -165,14 +170,19 @@ impl ForwardKinematics {
 
     /// The pose whose cable lengths best match `lengths`, starting from `guess`.
     ///
-    /// Fails only on bad input (non-finite or negative lengths, a non-finite guess, or an
-    /// invalid geometry at the guess itself); non-convergence is reported in the status.
-    pub fn solve<const N: usize, const M: usize>(
+    /// Fails only on bad input (a length vector without one entry per cable, non-finite
+    /// or negative lengths, a non-finite guess, or an invalid geometry at the guess
+    /// itself); non-convergence is reported in the status.
+    pub fn solve<const N: usize, M: Dim>(
         &self,
-        robot: &Robot<N, M>,
-        lengths: &SVector<f64, M>,
+        robot: &GenericRobot<N, M>,
+        lengths: &CableVector<M>,
         guess: &SVector<f64, N>,
-    ) -> Result<FkSolution<N>> {
+    ) -> Result<FkSolution<N>>
+    where
+        DefaultAllocator: CableAllocator<N, M>,
+    {
+        check_len("lengths", lengths.len(), robot.cable_count())?;
         check_finite("lengths", lengths.iter())?;
         if let Some((cable, &value)) = lengths.iter().enumerate().find(|(_, l)| **l < 0.0) {
             return Err(KinematicsError::NegativeLength { cable, value });
@@ -181,10 +191,10 @@ impl ForwardKinematics {
         let s = &self.settings;
         let mut x = *guess;
         let mut geometry = cable_geometry(robot, self.model, &x)?;
-        let mut r = lengths - geometry.lengths;
-        let mut cost = r.norm();
+        let mut r = lengths - &geometry.lengths;
+        let mut cost = norm(&r);
         // The Jacobian of the current iterate, computed when a step needs it.
-        let mut jacobian: Option<SMatrix<f64, M, N>> = None;
+        let mut jacobian: Option<OMatrix<f64, M, Const<N>>> = None;
         // 0 means plain Gauss-Newton; a positive value is the Levenberg-Marquardt damping.
         let mut damping = 0.0_f64;
         let mut iterations = 0;
@@ -197,10 +207,10 @@ impl ForwardKinematics {
                 break FkStatus::MaxIterations;
             }
             iterations += 1;
-            let j = *jacobian.get_or_insert_with(|| jacobian_from(robot, &geometry, &x));
+            let j = jacobian.get_or_insert_with(|| jacobian_from(robot, &geometry, &x));
             let tiny_step = s.step_tolerance * (1.0 + x.norm());
             let delta = if damping == 0.0 {
-                let qr = Qr::new(j);
+                let qr = Qr::<M, Const<N>>::new(j.clone());
                 if qr.is_full_rank(RANK_TOLERANCE) {
                     let delta = qr.solve_least_squares(&r);
                     if delta.norm() <= tiny_step {
@@ -212,11 +222,11 @@ impl ForwardKinematics {
                 }
             } else {
                 damped_steps += 1;
-                let jtr = j.transpose() * r;
-                if jtr.norm() <= STATIONARY_DECREASE * cost * j.norm() {
+                let jtr = j.transpose() * &r;
+                if jtr.norm() <= STATIONARY_DECREASE * cost * frobenius_norm(j) {
                     break FkStatus::Stationary;
                 }
-                damped_step(&j, &jtr, damping)
+                damped_step(j, &jtr, damping)
             };
             match delta.and_then(|d| self.try_step(robot, lengths, &x, &d, cost)) {
                 Some((x_new, geometry_new, r_new, cost_new)) => {
@@ -238,7 +248,7 @@ impl ForwardKinematics {
                     // J) means the pose is a least-squares solution to rounding.
                     if damping == 0.0
                         && let Some(d) = delta
-                        && cost * cost - (r - j * d).norm_squared()
+                        && cost * cost - norm_squared(&(&r - &*j * d))
                             <= STATIONARY_DECREASE * cost * cost
                     {
                         break FkStatus::Stationary;
@@ -256,31 +266,39 @@ impl ForwardKinematics {
 
     /// `x + delta` if it reduces the residual norm below `cost`.
     #[allow(clippy::type_complexity)]
-    fn try_step<const N: usize, const M: usize>(
+    fn try_step<const N: usize, M: Dim>(
         &self,
-        robot: &Robot<N, M>,
-        lengths: &SVector<f64, M>,
+        robot: &GenericRobot<N, M>,
+        lengths: &CableVector<M>,
         x: &SVector<f64, N>,
         delta: &SVector<f64, N>,
         cost: f64,
-    ) -> Option<(SVector<f64, N>, crate::ik::CableGeometry<M>, SVector<f64, M>, f64)> {
+    ) -> Option<(SVector<f64, N>, GenericCableGeometry<M>, CableVector<M>, f64)>
+    where
+        DefaultAllocator: CableAllocator<N, M>,
+    {
         let x_new = x + delta;
         // An iterate where the geometry is invalid (e.g. too close to a pulley) is a
         // failed step: the damping grows and the step shrinks.
         let geometry = cable_geometry(robot, self.model, &x_new).ok()?;
-        let r = lengths - geometry.lengths;
-        let c = r.norm();
+        let r = lengths - &geometry.lengths;
+        let c = norm(&r);
         (c < cost).then_some((x_new, geometry, r, c))
     }
 
     /// Forward kinematics from motor angles `q` through the winch model.
-    pub fn solve_from_motor_angles<const N: usize, const M: usize>(
+    pub fn solve_from_motor_angles<const N: usize, M: Dim>(
         &self,
-        robot: &Robot<N, M>,
-        winch: &WinchCalibration<M>,
-        motor_angles: &SVector<f64, M>,
+        robot: &GenericRobot<N, M>,
+        winch: &GenericWinchCalibration<M>,
+        motor_angles: &CableVector<M>,
         guess: &SVector<f64, N>,
-    ) -> Result<FkSolution<N>> {
+    ) -> Result<FkSolution<N>>
+    where
+        DefaultAllocator: CableAllocator<N, M>,
+    {
+        check_len("motor_angles", motor_angles.len(), robot.cable_count())?;
+        check_len("winch", winch.length_ref.len(), robot.cable_count())?;
         check_finite("motor_angles", motor_angles.iter())?;
         self.solve(robot, &winch.lengths(motor_angles), guess)
     }
@@ -304,16 +322,20 @@ fn wrap_pose<const N: usize>(pattern: MotionPattern, x: &mut SVector<f64, N>) {
 ///
 /// Fails with [`KinematicsError::InvalidParameter`] when W is rank deficient (a singular
 /// pose, where the twist is not observable from the cables).
-pub fn estimate_twist<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+pub fn estimate_twist<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
     x: &SVector<f64, N>,
-    cable_velocities: &SVector<f64, M>,
-) -> Result<SVector<f64, N>> {
+    cable_velocities: &CableVector<M>,
+) -> Result<SVector<f64, N>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    check_len("cable_velocities", cable_velocities.len(), robot.cable_count())?;
     check_finite("cable_velocities", cable_velocities.iter())?;
     let w = cable_geometry(robot, model, x)?.wrench_matrix(robot);
-    let a: SMatrix<f64, M, N> = -w.transpose();
-    let qr = Qr::new(a);
+    let a: OMatrix<f64, M, Const<N>> = -w.transpose();
+    let qr = Qr::<M, Const<N>>::new(a);
     if !qr.is_full_rank(RANK_TOLERANCE) {
         return Err(KinematicsError::InvalidParameter {
             field: "pose",
@@ -324,27 +346,50 @@ pub fn estimate_twist<const N: usize, const M: usize>(
     Ok(qr.solve_least_squares(cable_velocities))
 }
 
-/// The winch model `l = l_ref - (r_d / N_g) (q - q_ref)` with its reference point.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WinchCalibration<const M: usize> {
+/// The winch model `l = l_ref - (r_d / N_g) (q - q_ref)` with its reference point, for
+/// cables counted by the nalgebra dimension `M` ([`WinchCalibration<M>`] for a fixed m,
+/// [`DynWinchCalibration`] for one known at run time).
+///
+/// The conversions panic when a vector does not have one entry per cable (only possible
+/// with a run-time cable count).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenericWinchCalibration<M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
     /// Cable lengths at the reference (m).
-    pub length_ref: SVector<f64, M>,
+    pub length_ref: CableVector<M>,
     /// Motor angles at the reference (rad).
-    pub angle_ref: SVector<f64, M>,
+    pub angle_ref: CableVector<M>,
     /// `dl/dq = -r_d / N_g` (m/rad), from the robot's winch.
     pub length_per_angle: f64,
 }
 
-impl<const M: usize> WinchCalibration<M> {
+/// [`GenericWinchCalibration`] of m cables fixed at compile time (arrays, `Copy`).
+pub type WinchCalibration<const M: usize> = GenericWinchCalibration<Const<M>>;
+/// [`GenericWinchCalibration`] of a cable count known at run time.
+pub type DynWinchCalibration = GenericWinchCalibration<Dyn>;
+
+impl<const M: usize> Copy for WinchCalibration<M> {}
+
+impl<M: Dim> GenericWinchCalibration<M>
+where
+    DefaultAllocator: Allocator<M>,
+{
     /// A calibration from reference lengths and motor angles, with the robot's winch.
     pub fn new<const N: usize>(
-        robot: &Robot<N, M>,
-        length_ref: SVector<f64, M>,
-        angle_ref: SVector<f64, M>,
-    ) -> Result<Self> {
+        robot: &GenericRobot<N, M>,
+        length_ref: CableVector<M>,
+        angle_ref: CableVector<M>,
+    ) -> Result<Self>
+    where
+        DefaultAllocator: CableAllocator<N, M>,
+    {
+        check_len("length_ref", length_ref.len(), robot.cable_count())?;
+        check_len("angle_ref", angle_ref.len(), robot.cable_count())?;
         check_finite("length_ref", length_ref.iter())?;
         check_finite("angle_ref", angle_ref.iter())?;
-        Ok(WinchCalibration {
+        Ok(GenericWinchCalibration {
             length_ref,
             angle_ref,
             length_per_angle: robot.model().winch.length_per_motor_angle(),
@@ -353,32 +398,35 @@ impl<const M: usize> WinchCalibration<M> {
 
     /// The calibration in which the motors read `angle_ref` at the pose `x_ref`.
     pub fn at_pose<const N: usize>(
-        robot: &Robot<N, M>,
+        robot: &GenericRobot<N, M>,
         model: KinematicModel,
         x_ref: &SVector<f64, N>,
-        angle_ref: SVector<f64, M>,
-    ) -> Result<Self> {
+        angle_ref: CableVector<M>,
+    ) -> Result<Self>
+    where
+        DefaultAllocator: CableAllocator<N, M>,
+    {
         let lengths = cable_geometry(robot, model, x_ref)?.lengths;
         Self::new(robot, lengths, angle_ref)
     }
 
     /// Cable lengths for motor angles `q`.
-    pub fn lengths(&self, motor_angles: &SVector<f64, M>) -> SVector<f64, M> {
-        self.length_ref + (motor_angles - self.angle_ref) * self.length_per_angle
+    pub fn lengths(&self, motor_angles: &CableVector<M>) -> CableVector<M> {
+        &self.length_ref + (motor_angles - &self.angle_ref) * self.length_per_angle
     }
 
     /// Motor angles for cable lengths `l`.
-    pub fn motor_angles(&self, lengths: &SVector<f64, M>) -> SVector<f64, M> {
-        self.angle_ref + (lengths - self.length_ref) / self.length_per_angle
+    pub fn motor_angles(&self, lengths: &CableVector<M>) -> CableVector<M> {
+        &self.angle_ref + (lengths - &self.length_ref) / self.length_per_angle
     }
 
     /// Cable velocities for motor rates: `ldot = -(r_d / N_g) qdot`.
-    pub fn length_rates(&self, motor_rates: &SVector<f64, M>) -> SVector<f64, M> {
+    pub fn length_rates(&self, motor_rates: &CableVector<M>) -> CableVector<M> {
         motor_rates * self.length_per_angle
     }
 
     /// Motor rates for cable velocities: `qdot = -(N_g / r_d) ldot`.
-    pub fn motor_rates(&self, length_rates: &SVector<f64, M>) -> SVector<f64, M> {
+    pub fn motor_rates(&self, length_rates: &CableVector<M>) -> CableVector<M> {
         length_rates / self.length_per_angle
     }
 }

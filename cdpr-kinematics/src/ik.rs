@@ -25,7 +25,8 @@
 //!
 //! The unit vector points from the platform point to the exit point,
 //! `u_i = (C_i - B_i) / l_f`, and the wrench matrix is built from these unit vectors with
-//! [`Robot::wrench_matrix_from`]. Poses with `BM < 2 r_p`, or with the platform point on
+//! [`GenericRobot::wrench_matrix_from`]. Poses with `BM < 2 r_p`, or with the platform
+//! point on
 //! the swivel axis (`rho` about 0, where gamma is undefined), are rejected with an error
 //! naming the cable. A pulley of radius 0 reproduces the point-anchor model exactly.
 //! The pulley model needs a pulley on every cable ([`KinematicsError::MissingPulley`]).
@@ -34,11 +35,12 @@
 //! `ldot_i = -u_i . (v + omega x R b_i)` for both models, so `ldot = -W^T t` holds with
 //! either model's W (see [`crate::diff`]).
 
-use cdpr_model::Robot;
 use cdpr_model::pose::{rot_y, rot_z};
+use cdpr_model::{CableAllocator, CablePoints, CableVector, GenericRobot, WrenchMatrix};
+use nalgebra::allocator::Allocator;
 #[cfg(not(feature = "std"))]
 use nalgebra::{ComplexField, RealField};
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, SVector, U1, Vector3};
 
 use crate::error::{KinematicsError, Result, check_finite};
 
@@ -79,32 +81,50 @@ impl core::fmt::Display for KinematicModel {
     }
 }
 
-/// The cable geometry at one pose (base frame, SI units).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CableGeometry<const M: usize> {
+/// The cable geometry at one pose (base frame, SI units), for cables counted by the
+/// nalgebra dimension `M`: [`CableGeometry<M>`] for a fixed m, [`DynCableGeometry`] for
+/// an m known at run time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenericCableGeometry<M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
     /// Cable lengths `l_i` (m), measured from the drawing point `a_i`; with pulleys they
     /// include the wrapped arc `beta r_p`.
-    pub lengths: SVector<f64, M>,
+    pub lengths: CableVector<M>,
     /// Unit vectors `u_i` from the platform point towards the exit point.
-    pub units: [Vector3<f64>; M],
+    pub units: CablePoints<M>,
     /// Where each cable leaves the base: `a_i` (point model) or the pulley exit point `C_i`.
-    pub exit_points: [Vector3<f64>; M],
+    pub exit_points: CablePoints<M>,
     /// Platform points `B_i = p + R b_i`.
-    pub platform_points: [Vector3<f64>; M],
+    pub platform_points: CablePoints<M>,
     /// Base-frame attachment offsets `R b_i`.
-    pub rotated_attachments: [Vector3<f64>; M],
+    pub rotated_attachments: CablePoints<M>,
     /// Straight (free) lengths `|C_i - B_i|` (equal to `lengths` for the point model).
-    pub free_lengths: SVector<f64, M>,
+    pub free_lengths: CableVector<M>,
     /// Swivel angles `gamma_i` (rad; 0 for the point model).
-    pub swivel_angles: SVector<f64, M>,
+    pub swivel_angles: CableVector<M>,
     /// Wrap angles `beta_i` (rad; 0 for the point model).
-    pub wrap_angles: SVector<f64, M>,
+    pub wrap_angles: CableVector<M>,
 }
 
-impl<const M: usize> CableGeometry<M> {
+/// [`GenericCableGeometry`] of m cables fixed at compile time (arrays, `Copy`).
+pub type CableGeometry<const M: usize> = GenericCableGeometry<Const<M>>;
+/// [`GenericCableGeometry`] of a cable count known at run time.
+pub type DynCableGeometry = GenericCableGeometry<Dyn>;
+
+impl<const M: usize> Copy for CableGeometry<M> {}
+
+impl<M: Dim> GenericCableGeometry<M>
+where
+    DefaultAllocator: Allocator<M>,
+{
     /// The wrench matrix `W` (n x m) of this geometry, through
-    /// [`Robot::wrench_matrix_from`].
-    pub fn wrench_matrix<const N: usize>(&self, robot: &Robot<N, M>) -> SMatrix<f64, N, M> {
+    /// [`GenericRobot::wrench_matrix_from`].
+    pub fn wrench_matrix<const N: usize>(&self, robot: &GenericRobot<N, M>) -> WrenchMatrix<N, M>
+    where
+        DefaultAllocator: CableAllocator<N, M>,
+    {
         robot.wrench_matrix_from(&self.rotated_attachments, &self.units)
     }
 }
@@ -156,45 +176,49 @@ pub(crate) fn pulley_cable(
 ///
 /// Fails on a non-finite pose, a zero-length point cable, a missing pulley, or an invalid
 /// pulley pose (see the module docs); the error names the cable.
-pub fn cable_geometry<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+pub fn cable_geometry<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
     x: &SVector<f64, N>,
-) -> Result<CableGeometry<M>> {
+) -> Result<GenericCableGeometry<M>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     check_finite("pose", x.iter())?;
     let frame = robot.frame(x);
     let rotated_attachments = robot.rotated_attachments(&frame);
-    let platform_points: [Vector3<f64>; M] =
-        core::array::from_fn(|i| frame.position + rotated_attachments[i]);
+    let platform_points = rotated_attachments.map(|rb| frame.position + rb);
     let anchors = robot.anchors();
-    let mut geometry = CableGeometry {
-        lengths: SVector::zeros(),
-        units: [Vector3::zeros(); M],
-        exit_points: *anchors,
+    let m = robot.cable_dim();
+    let mut geometry = GenericCableGeometry {
+        lengths: CableVector::zeros_generic(m, U1),
+        units: CablePoints::from_element_generic(m, U1, Vector3::zeros()),
+        exit_points: anchors.clone(),
         platform_points,
         rotated_attachments,
-        free_lengths: SVector::zeros(),
-        swivel_angles: SVector::zeros(),
-        wrap_angles: SVector::zeros(),
+        free_lengths: CableVector::zeros_generic(m, U1),
+        swivel_angles: CableVector::zeros_generic(m, U1),
+        wrap_angles: CableVector::zeros_generic(m, U1),
     };
     let cables = &robot.model().cables;
-    for i in 0..M {
+    for i in 0..m.value() {
+        let platform_point = geometry.platform_points[i];
         let (length, free_length) = match model {
             KinematicModel::Point => {
-                let l = (anchors[i] - platform_points[i]).norm();
+                let l = (anchors[i] - platform_point).norm();
                 (l, l)
             }
             KinematicModel::Pulley => {
                 let pulley =
                     cables[i].pulley.as_ref().ok_or(KinematicsError::MissingPulley { cable: i })?;
-                let c = pulley_cable(i, &anchors[i], pulley, &platform_points[i])?;
+                let c = pulley_cable(i, &anchors[i], pulley, &platform_point)?;
                 geometry.exit_points[i] = c.exit_point;
                 geometry.swivel_angles[i] = c.swivel;
                 geometry.wrap_angles[i] = c.wrap;
                 (c.length, c.free_length)
             }
         };
-        let chord = geometry.exit_points[i] - platform_points[i];
+        let chord = geometry.exit_points[i] - platform_point;
         if free_length <= f64::EPSILON * (1.0 + anchors[i].norm()) {
             return Err(KinematicsError::ZeroLength { cable: i, value: free_length });
         }
@@ -206,20 +230,26 @@ pub fn cable_geometry<const N: usize, const M: usize>(
 }
 
 /// Cable lengths `l(x)` (m).
-pub fn cable_lengths<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+pub fn cable_lengths<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
     x: &SVector<f64, N>,
-) -> Result<SVector<f64, M>> {
+) -> Result<CableVector<M>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     Ok(cable_geometry(robot, model, x)?.lengths)
 }
 
 /// The wrench matrix `W(x)` (n x m) of the model: column i is `[u_i; (R b_i) x u_i]`
 /// projected on the motion pattern, so that `f = W tau`.
-pub fn wrench_matrix<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+pub fn wrench_matrix<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
     model: KinematicModel,
     x: &SVector<f64, N>,
-) -> Result<SMatrix<f64, N, M>> {
+) -> Result<WrenchMatrix<N, M>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     Ok(cable_geometry(robot, model, x)?.wrench_matrix(robot))
 }

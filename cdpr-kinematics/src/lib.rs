@@ -76,15 +76,22 @@ pub struct ReadmeDoctests;
 
 pub use control::{ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus};
 pub use diff::{
-    CableKinematics, cable_accelerations, cable_kinematics, cable_velocities, length_jacobian,
-    wrench_matrix_rate,
+    CableKinematics, DynCableKinematics, GenericCableKinematics, cable_accelerations,
+    cable_kinematics, cable_velocities, length_jacobian, wrench_matrix_rate,
 };
 pub use error::{KinematicsError, Result};
 pub use fk::{
-    FkSettings, FkSolution, FkStatus, ForwardKinematics, WinchCalibration, estimate_twist,
+    DynWinchCalibration, FkSettings, FkSolution, FkStatus, ForwardKinematics,
+    GenericWinchCalibration, WinchCalibration, estimate_twist,
 };
-pub use ik::{CableGeometry, KinematicModel, cable_geometry, cable_lengths, wrench_matrix};
-pub use tension::{TdMethod, TdResult, TdSettings, TdStatus, TensionDistribution};
+pub use ik::{
+    CableGeometry, DynCableGeometry, GenericCableGeometry, KinematicModel, cable_geometry,
+    cable_lengths, wrench_matrix,
+};
+pub use tension::{
+    DynTdResult, DynTdSettings, DynTensionDistribution, GenericTdResult, GenericTdSettings,
+    GenericTensionDistribution, TdMethod, TdResult, TdSettings, TdStatus, TensionDistribution,
+};
 pub use trajectory::{
     FixedStepSamples, Path, PathBuilder, PointToPoint, Reference, TrajectorySample,
     fixed_step_samples, reference_window,

@@ -1,6 +1,6 @@
 //! Tension distribution: tensions `tau` with `W tau + w = 0` and
 //! `tau_min <= tau <= tau_max`, where `w` is the external wrench on the platform (gravity
-//! included; [`Robot::gravity_wrench`] by default) and `W` the wrench matrix (DESIGN
+//! included; [`GenericRobot::gravity_wrench`] by default) and `W` the wrench matrix (DESIGN
 //! section 2).
 //!
 //! A [`TensionDistribution`] is built once (it owns the QP solvers and buffers) and then
@@ -69,13 +69,14 @@
 
 use alloc::vec::Vec;
 
-use cdpr_model::Robot;
+use cdpr_model::{CableAllocator, CableVector, GenericRobot, WrenchMatrix};
 use cdpr_qp::{BoxQp, EqualityQp, QpError, Status, WarmStart};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, SVector, U1};
 
-use crate::error::{KinematicsError, Result, check_finite};
+use crate::error::{KinematicsError, Result, check_finite, check_len};
 use crate::ik::{KinematicModel, cable_geometry};
-use crate::linalg::Qr;
+use crate::linalg::{Qr, norm, product_to};
 
 /// A tension distribution method (see the module docs for each one's source).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -163,11 +164,15 @@ impl TdStatus {
     }
 }
 
-/// The answer of a tension distribution.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TdResult<const N: usize, const M: usize> {
+/// The answer of a tension distribution, for cables counted by the nalgebra dimension `M`
+/// ([`TdResult<N, M>`] for a fixed m, [`DynTdResult<N>`] for one known at run time).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenericTdResult<const N: usize, M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
     /// Tensions (N), always within `[tau_min, tau_max]`.
-    pub tensions: SVector<f64, M>,
+    pub tensions: CableVector<M>,
     /// Whether the tensions are within the limits and balance the wrench.
     pub feasible: bool,
     /// Equilibrium residual `|W tau + w|_2` of the returned tensions.
@@ -186,9 +191,20 @@ pub struct TdResult<const N: usize, const M: usize> {
     pub iterations: usize,
 }
 
-/// Tolerances and QP options of a [`TensionDistribution`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TdSettings<const M: usize> {
+/// [`GenericTdResult`] of m cables fixed at compile time (arrays, `Copy`).
+pub type TdResult<const N: usize, const M: usize> = GenericTdResult<N, Const<M>>;
+/// [`GenericTdResult`] of a cable count known at run time.
+pub type DynTdResult<const N: usize> = GenericTdResult<N, Dyn>;
+
+impl<const N: usize, const M: usize> Copy for TdResult<N, M> {}
+
+/// Tolerances and QP options of a [`GenericTensionDistribution`] ([`TdSettings<M>`] for
+/// a fixed m, [`DynTdSettings`] for one known at run time).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenericTdSettings<M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
     /// Limit violations up to `limit_tolerance (1 + max |tau_max|)` count as within the
     /// limits (default 1e-9).
     pub limit_tolerance: f64,
@@ -196,17 +212,27 @@ pub struct TdSettings<const M: usize> {
     /// (default 1e-9).
     pub residual_tolerance: f64,
     /// QP reference tensions `tau_ref` (default: the middle of the limits `tau_m`).
-    pub reference: Option<SVector<f64, M>>,
+    pub reference: Option<CableVector<M>>,
     /// QP weights, the diagonal of `D` (positive; default: all ones).
-    pub weights: Option<SVector<f64, M>>,
+    pub weights: Option<CableVector<M>>,
     /// Warm-start the QP from its previous solution (default true; the optimum is unique,
     /// so this changes only the work, not the answer).
     pub warm_start: bool,
 }
 
-impl<const M: usize> Default for TdSettings<M> {
+/// [`GenericTdSettings`] of m cables fixed at compile time (arrays, `Copy`).
+pub type TdSettings<const M: usize> = GenericTdSettings<Const<M>>;
+/// [`GenericTdSettings`] of a cable count known at run time.
+pub type DynTdSettings = GenericTdSettings<Dyn>;
+
+impl<const M: usize> Copy for TdSettings<M> {}
+
+impl<M: Dim> Default for GenericTdSettings<M>
+where
+    DefaultAllocator: Allocator<M>,
+{
     fn default() -> Self {
-        TdSettings {
+        GenericTdSettings {
             limit_tolerance: 1e-9,
             residual_tolerance: 1e-9,
             reference: None,
@@ -217,18 +243,24 @@ impl<const M: usize> Default for TdSettings<M> {
 }
 
 /// A method's raw answer before clamping.
-struct Raw<const N: usize, const M: usize> {
-    tensions: SVector<f64, M>,
+struct Raw<const N: usize, M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
+    tensions: CableVector<M>,
     status: Option<TdStatus>,
     certificate: Option<SVector<f64, N>>,
     iterations: usize,
 }
 
-impl<const N: usize, const M: usize> Raw<N, M> {
-    fn new(tensions: SVector<f64, M>, iterations: usize) -> Self {
+impl<const N: usize, M: Dim> Raw<N, M>
+where
+    DefaultAllocator: Allocator<M>,
+{
+    fn new(tensions: CableVector<M>, iterations: usize) -> Self {
         Raw { tensions, status: None, certificate: None, iterations }
     }
-    fn with_status(tensions: SVector<f64, M>, status: TdStatus, iterations: usize) -> Self {
+    fn with_status(tensions: CableVector<M>, status: TdStatus, iterations: usize) -> Self {
         Raw { tensions, status: Some(status), certificate: None, iterations }
     }
 }
@@ -236,13 +268,20 @@ impl<const N: usize, const M: usize> Raw<N, M> {
 /// Relative pivot under which W counts as rank deficient.
 const RANK_TOLERANCE: f64 = 1e-10;
 
-/// A reusable tension distribution solver: construction allocates (QP storage, polygon
-/// buffers), [`TensionDistribution::distribute`] does not.
+/// A reusable tension distribution solver for n = `N` degrees of freedom and cables
+/// counted by the nalgebra dimension `M`: [`TensionDistribution<N, M>`] for a fixed m,
+/// [`DynTensionDistribution<N>`] for one known at run time. Construction allocates (QP
+/// storage, polygon buffers); with a fixed m,
+/// [`distribute`](GenericTensionDistribution::distribute) does not.
 #[derive(Debug, Clone)]
-pub struct TensionDistribution<const N: usize, const M: usize> {
+pub struct GenericTensionDistribution<const N: usize, M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
     method: TdMethod,
+    cables: M,
     /// Tolerances and QP options.
-    pub settings: TdSettings<M>,
+    pub settings: GenericTdSettings<M>,
     qp: EqualityQp,
     box_qp: BoxQp,
     polygon: Vec<[f64; 2]>,
@@ -250,23 +289,60 @@ pub struct TensionDistribution<const N: usize, const M: usize> {
     qp_solved: bool,
 }
 
+/// [`GenericTensionDistribution`] of m cables fixed at compile time: `distribute` does
+/// not allocate.
+pub type TensionDistribution<const N: usize, const M: usize> =
+    GenericTensionDistribution<N, Const<M>>;
+/// [`GenericTensionDistribution`] of a cable count given at construction
+/// ([`GenericTensionDistribution::new_generic`] with `Dyn(m)`, or
+/// [`GenericTensionDistribution::for_robot`]).
+pub type DynTensionDistribution<const N: usize> = GenericTensionDistribution<N, Dyn>;
+
 impl<const N: usize, const M: usize> TensionDistribution<N, M> {
     /// A solver for `method` with default settings. Fails with
     /// [`KinematicsError::Unsupported`] when the method does not apply to (N, M).
     pub fn new(method: TdMethod) -> Result<Self> {
-        Self::with_settings(method, TdSettings::default())
+        Self::new_generic(method, Const::<M>)
     }
 
     /// A solver for `method` with the given settings.
     pub fn with_settings(method: TdMethod, settings: TdSettings<M>) -> Result<Self> {
-        check_supported(method, N, M)?;
+        Self::with_settings_generic(method, Const::<M>, settings)
+    }
+}
+
+impl<const N: usize, M: Dim> GenericTensionDistribution<N, M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    /// A solver for `method` and `cables` cables (`Const::<m>` or `Dyn(m)`) with default
+    /// settings. Fails with [`KinematicsError::Unsupported`] when the method does not
+    /// apply to n = N and that m.
+    pub fn new_generic(method: TdMethod, cables: M) -> Result<Self> {
+        Self::with_settings_generic(method, cables, GenericTdSettings::default())
+    }
+
+    /// A solver for `method` sized for `robot`'s cables, with default settings.
+    pub fn for_robot(method: TdMethod, robot: &GenericRobot<N, M>) -> Result<Self> {
+        Self::new_generic(method, robot.cable_dim())
+    }
+
+    /// A solver for `method` and `cables` cables with the given settings.
+    pub fn with_settings_generic(
+        method: TdMethod,
+        cables: M,
+        settings: GenericTdSettings<M>,
+    ) -> Result<Self> {
+        let m = cables.value();
+        check_supported(method, N, m)?;
         // Clipping a square by 2m half-planes adds at most one vertex per half-plane.
-        let capacity = 2 * M + 8;
-        Ok(TensionDistribution {
+        let capacity = 2 * m + 8;
+        Ok(GenericTensionDistribution {
             method,
+            cables,
             settings,
-            qp: EqualityQp::new(M, N),
-            box_qp: BoxQp::new(M),
+            qp: EqualityQp::new(m, N),
+            box_qp: BoxQp::new(m),
             polygon: Vec::with_capacity(capacity),
             clipped: Vec::with_capacity(capacity),
             qp_solved: false,
@@ -278,24 +354,34 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
         self.method
     }
 
+    /// The number of cables m the solver is sized for.
+    pub fn cable_count(&self) -> usize {
+        self.cables.value()
+    }
+
     /// Switches the method (no allocation).
     pub fn set_method(&mut self, method: TdMethod) -> Result<()> {
-        check_supported(method, N, M)?;
+        check_supported(method, N, self.cables.value())?;
         self.method = method;
         Ok(())
     }
 
     /// Tensions with `W tau + w = 0` within `[tau_min, tau_max]`, by the solver's method.
     ///
-    /// Fails on bad input only (non-finite values, crossed or negative limits, bad QP
-    /// weights); infeasibility is reported in the result.
+    /// Fails on bad input only (W or limits without one entry per cable of the solver,
+    /// non-finite values, crossed or negative limits, bad QP weights); infeasibility is
+    /// reported in the result.
     pub fn distribute(
         &mut self,
         w: &SVector<f64, N>,
-        wrench_matrix: &SMatrix<f64, N, M>,
-        tau_min: &SVector<f64, M>,
-        tau_max: &SVector<f64, M>,
-    ) -> Result<TdResult<N, M>> {
+        wrench_matrix: &WrenchMatrix<N, M>,
+        tau_min: &CableVector<M>,
+        tau_max: &CableVector<M>,
+    ) -> Result<GenericTdResult<N, M>> {
+        let m = self.cables.value();
+        check_len("W", wrench_matrix.ncols(), m)?;
+        check_len("tau_min", tau_min.len(), m)?;
+        check_len("tau_max", tau_max.len(), m)?;
         check_finite("w", w.iter())?;
         check_finite("W", wrench_matrix.iter())?;
         check_limits(tau_min, tau_max)?;
@@ -313,11 +399,11 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
     /// pose `x`, with the model's W and the robot's tension limits.
     pub fn distribute_at_pose(
         &mut self,
-        robot: &Robot<N, M>,
+        robot: &GenericRobot<N, M>,
         model: KinematicModel,
         x: &SVector<f64, N>,
         w: Option<&SVector<f64, N>>,
-    ) -> Result<TdResult<N, M>> {
+    ) -> Result<GenericTdResult<N, M>> {
         let wm = cable_geometry(robot, model, x)?.wrench_matrix(robot);
         let gravity;
         let w = match w {
@@ -335,17 +421,17 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
         &self,
         raw: Raw<N, M>,
         w: &SVector<f64, N>,
-        wm: &SMatrix<f64, N, M>,
-        lo: &SVector<f64, M>,
-        hi: &SVector<f64, M>,
-    ) -> TdResult<N, M> {
+        wm: &WrenchMatrix<N, M>,
+        lo: &CableVector<M>,
+        hi: &CableVector<M>,
+    ) -> GenericTdResult<N, M> {
         let limit_violation = violation(&raw.tensions, lo, hi);
         let tensions =
             raw.tensions.zip_zip_map(lo, hi, |t, l, h| if t.is_nan() { l } else { t.clamp(l, h) });
-        let residual = (wm * tensions + w).norm();
+        let residual = (wm * &tensions + w).norm();
         let limit_tol = self.settings.limit_tolerance * (1.0 + hi.amax());
         let residual_tol =
-            self.settings.residual_tolerance * (1.0 + w.norm() + wm.norm() * tensions.norm());
+            self.settings.residual_tolerance * (1.0 + w.norm() + wm.norm() * norm(&tensions));
         let feasible = limit_violation <= limit_tol && residual <= residual_tol;
         let status = match raw.status {
             Some(s) => s,
@@ -353,7 +439,7 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
             None => TdStatus::LimitsViolated,
         };
         let feasible = feasible && matches!(status, TdStatus::Feasible | TdStatus::MaxIterations);
-        TdResult {
+        GenericTdResult {
             tensions,
             feasible,
             residual,
@@ -369,9 +455,9 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
     fn improved(
         &self,
         w: &SVector<f64, N>,
-        wm: &SMatrix<f64, N, M>,
-        lo: &SVector<f64, M>,
-        hi: &SVector<f64, M>,
+        wm: &WrenchMatrix<N, M>,
+        lo: &CableVector<M>,
+        hi: &CableVector<M>,
     ) -> Raw<N, M> {
         let tol = self.settings.limit_tolerance * (1.0 + hi.amax());
         improved_closed_form(w, wm, lo, hi, tol)
@@ -381,11 +467,16 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
     fn qp(
         &mut self,
         w: &SVector<f64, N>,
-        wm: &SMatrix<f64, N, M>,
-        lo: &SVector<f64, M>,
-        hi: &SVector<f64, M>,
+        wm: &WrenchMatrix<N, M>,
+        lo: &CableVector<M>,
+        hi: &CableVector<M>,
     ) -> Result<Raw<N, M>> {
-        let weights = self.settings.weights.unwrap_or_else(|| SVector::repeat(1.0));
+        let m = self.cables;
+        let weights = match &self.settings.weights {
+            Some(weights) => weights.clone(),
+            None => CableVector::from_element_generic(m, U1, 1.0),
+        };
+        check_len("weights", weights.len(), m.value())?;
         if let Some(&value) = weights.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
             return Err(KinematicsError::InvalidParameter {
                 field: "weights",
@@ -393,9 +484,13 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
                 reason: "QP weights must be positive and finite",
             });
         }
-        let reference = self.settings.reference.unwrap_or_else(|| (lo + hi) * 0.5);
+        let reference = match &self.settings.reference {
+            Some(reference) => reference.clone(),
+            None => (lo + hi) * 0.5,
+        };
+        check_len("reference", reference.len(), m.value())?;
         check_finite("reference", reference.iter())?;
-        let h = SMatrix::<f64, M, M>::from_diagonal(&weights);
+        let h = OMatrix::<f64, M, M>::from_diagonal(&weights);
         let d = -weights.component_mul(&reference);
         let b = -w;
         let warm = if self.settings.warm_start && self.qp_solved {
@@ -422,7 +517,7 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
         };
         self.qp_solved = true;
         let iterations = sol.iterations();
-        let x = SVector::<f64, M>::from_column_slice(sol.x());
+        let x = CableVector::<M>::from_column_slice_generic(m, U1, sol.x());
         match sol.status() {
             Status::Optimal => Ok(Raw::new(x, iterations)),
             Status::MaxIterations => Ok(Raw::with_status(x, TdStatus::MaxIterations, iterations)),
@@ -446,16 +541,18 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
     fn closest_in_limits(
         &mut self,
         w: &SVector<f64, N>,
-        wm: &SMatrix<f64, N, M>,
-        lo: &SVector<f64, M>,
-        hi: &SVector<f64, M>,
-        weights: &SVector<f64, M>,
-        reference: &SVector<f64, M>,
-    ) -> Result<SVector<f64, M>> {
-        let mut h = wm.transpose() * wm;
-        h = (h + h.transpose()) * 0.5;
+        wm: &WrenchMatrix<N, M>,
+        lo: &CableVector<M>,
+        hi: &CableVector<M>,
+        weights: &CableVector<M>,
+        reference: &CableVector<M>,
+    ) -> Result<CableVector<M>> {
+        let m = self.cables;
+        let mut h = OMatrix::<f64, M, M>::zeros_generic(m, m);
+        product_to(&wm.transpose(), wm, &mut h);
+        h = (&h + h.transpose()) * 0.5;
         let mu = 1e-9 * (1.0 + h.diagonal().amax()) / weights.amax();
-        for i in 0..M {
+        for i in 0..self.cables.value() {
             h[(i, i)] += mu * weights[i];
         }
         let d = wm.transpose() * w - (weights.component_mul(reference)) * mu;
@@ -466,16 +563,16 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
             hi.as_slice(),
             WarmStart::Cold,
         )?;
-        Ok(SVector::from_column_slice(sol.x()))
+        Ok(CableVector::from_column_slice_generic(self.cables, U1, sol.x()))
     }
 
     /// The puncture method.
     fn puncture(
         &self,
         w: &SVector<f64, N>,
-        wm: &SMatrix<f64, N, M>,
-        lo: &SVector<f64, M>,
-        hi: &SVector<f64, M>,
+        wm: &WrenchMatrix<N, M>,
+        lo: &CableVector<M>,
+        hi: &CableVector<M>,
     ) -> Raw<N, M> {
         let qr = match factor_transpose(wm, lo, hi) {
             Ok(qr) => qr,
@@ -487,11 +584,11 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
             return improved;
         }
         let minimum_norm = -qr.solve_min_norm_transposed(w);
-        let direction = improved.tensions - minimum_norm;
+        let direction = &improved.tensions - &minimum_norm;
         // The segment parameter where the line enters the box: the largest of the
         // per-cable entry parameters. s = 1 (the improved solution) is inside.
         let mut entry = f64::NEG_INFINITY;
-        for i in 0..M {
+        for i in 0..direction.len() {
             let di = direction[i];
             if di.abs() <= f64::EPSILON * (1.0 + improved.tensions[i].abs()) {
                 continue;
@@ -511,9 +608,9 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
     fn barycentric(
         &mut self,
         w: &SVector<f64, N>,
-        wm: &SMatrix<f64, N, M>,
-        lo: &SVector<f64, M>,
-        hi: &SVector<f64, M>,
+        wm: &WrenchMatrix<N, M>,
+        lo: &CableVector<M>,
+        hi: &CableVector<M>,
     ) -> Raw<N, M> {
         let qr = match factor_transpose(wm, lo, hi) {
             Ok(qr) => qr,
@@ -527,7 +624,7 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
         let z0 = qr.q_column(N);
         let z1 = qr.q_column(N + 1);
         // Every feasible point is within |tau - tau_m| <= |hi - lo| / 2 of the middle.
-        let half = 1.0 + (hi - lo).norm() + (particular - mid).norm();
+        let half = 1.0 + norm(&(hi - lo)) + norm(&(&particular - &mid));
         self.polygon.clear();
         self.polygon.extend_from_slice(&[
             [-half, -half],
@@ -536,7 +633,7 @@ impl<const N: usize, const M: usize> TensionDistribution<N, M> {
             [-half, half],
         ]);
         let slack = self.settings.limit_tolerance * (1.0 + hi.amax());
-        for i in 0..M {
+        for i in 0..particular.len() {
             let a = [z0[i], z1[i]];
             // a . lambda <= hi_i - p_i  and  -a . lambda <= p_i - lo_i
             clip(&mut self.polygon, &mut self.clipped, a, hi[i] - particular[i] + slack);
@@ -568,10 +665,13 @@ fn check_supported(method: TdMethod, n: usize, m: usize) -> Result<()> {
     Err(KinematicsError::Unsupported { method: method.name(), n, m, reason })
 }
 
-fn check_limits<const M: usize>(lo: &SVector<f64, M>, hi: &SVector<f64, M>) -> Result<()> {
+fn check_limits<M: Dim>(lo: &CableVector<M>, hi: &CableVector<M>) -> Result<()>
+where
+    DefaultAllocator: Allocator<M>,
+{
     check_finite("tau_min", lo.iter())?;
     check_finite("tau_max", hi.iter())?;
-    for i in 0..M {
+    for i in 0..lo.len() {
         if lo[i] < 0.0 || lo[i] > hi[i] {
             return Err(KinematicsError::InvalidLimits { cable: i, min: lo[i], max: hi[i] });
         }
@@ -580,13 +680,12 @@ fn check_limits<const M: usize>(lo: &SVector<f64, M>, hi: &SVector<f64, M>) -> R
 }
 
 /// The largest amount by which `tau` leaves `[lo, hi]` (0 inside; infinite for NaN).
-fn violation<const M: usize>(
-    tau: &SVector<f64, M>,
-    lo: &SVector<f64, M>,
-    hi: &SVector<f64, M>,
-) -> f64 {
+fn violation<M: Dim>(tau: &CableVector<M>, lo: &CableVector<M>, hi: &CableVector<M>) -> f64
+where
+    DefaultAllocator: Allocator<M>,
+{
     let mut v = 0.0_f64;
-    for i in 0..M {
+    for i in 0..tau.len() {
         if tau[i].is_nan() {
             return f64::INFINITY;
         }
@@ -595,17 +694,23 @@ fn violation<const M: usize>(
     v
 }
 
-fn clamp_mid<const M: usize>(lo: &SVector<f64, M>, hi: &SVector<f64, M>) -> SVector<f64, M> {
+fn clamp_mid<M: Dim>(lo: &CableVector<M>, hi: &CableVector<M>) -> CableVector<M>
+where
+    DefaultAllocator: Allocator<M>,
+{
     (lo + hi) * 0.5
 }
 
 /// Pott's closed form `tau_m - W^+ (w + W tau_m)`.
-fn closed_form<const N: usize, const M: usize>(
+fn closed_form<const N: usize, M: Dim>(
     w: &SVector<f64, N>,
-    wm: &SMatrix<f64, N, M>,
-    lo: &SVector<f64, M>,
-    hi: &SVector<f64, M>,
-) -> Raw<N, M> {
+    wm: &WrenchMatrix<N, M>,
+    lo: &CableVector<M>,
+    hi: &CableVector<M>,
+) -> Raw<N, M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     match factor_transpose(wm, lo, hi) {
         Ok(qr) => Raw::new(pott(&qr, w, wm, &clamp_mid(lo, hi)), 1),
         Err(singular) => singular,
@@ -614,12 +719,15 @@ fn closed_form<const N: usize, const M: usize>(
 
 /// The QR of `W^T`, or, when `W` has lost rank, the result every method gives
 /// then: the middle of the box, flagged [`TdStatus::Singular`].
-fn factor_transpose<const N: usize, const M: usize>(
-    wm: &SMatrix<f64, N, M>,
-    lo: &SVector<f64, M>,
-    hi: &SVector<f64, M>,
-) -> Result<Qr<M, N>, Raw<N, M>> {
-    let qr = Qr::new(wm.transpose());
+fn factor_transpose<const N: usize, M: Dim>(
+    wm: &WrenchMatrix<N, M>,
+    lo: &CableVector<M>,
+    hi: &CableVector<M>,
+) -> Result<Qr<M, Const<N>>, Raw<N, M>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    let qr = Qr::<M, Const<N>>::new(wm.transpose());
     if qr.is_full_rank(RANK_TOLERANCE) {
         Ok(qr)
     } else {
@@ -630,34 +738,41 @@ fn factor_transpose<const N: usize, const M: usize>(
 /// `tau_m - W^+ (w + W tau_m)` with `W^T` already factored: the one place the closed form
 /// is written, shared by the closed form, the improved closed form and the barycentric
 /// method.
-fn pott<const N: usize, const M: usize>(
-    qr: &Qr<M, N>,
+fn pott<const N: usize, M: Dim>(
+    qr: &Qr<M, Const<N>>,
     w: &SVector<f64, N>,
-    wm: &SMatrix<f64, N, M>,
-    mid: &SVector<f64, M>,
-) -> SVector<f64, M> {
+    wm: &WrenchMatrix<N, M>,
+    mid: &CableVector<M>,
+) -> CableVector<M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     mid - qr.solve_min_norm_transposed(&(w + wm * mid))
 }
 
 /// The improved closed form: fix the worst violator at its limit and re-solve while more
 /// than n cables are free. Returns the pass with the smallest violation.
-fn improved_closed_form<const N: usize, const M: usize>(
+fn improved_closed_form<const N: usize, M: Dim>(
     w: &SVector<f64, N>,
-    wm: &SMatrix<f64, N, M>,
-    lo: &SVector<f64, M>,
-    hi: &SVector<f64, M>,
+    wm: &WrenchMatrix<N, M>,
+    lo: &CableVector<M>,
+    hi: &CableVector<M>,
     tol: f64,
-) -> Raw<N, M> {
+) -> Raw<N, M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     let mid = (lo + hi) * 0.5;
-    let mut free = [true; M];
-    let mut fixed_value = SVector::<f64, M>::zeros();
-    let mut reduced = *wm;
+    let m = lo.shape_generic().0;
+    let mut free = OVector::<bool, M>::from_element_generic(m, U1, true);
+    let mut fixed_value = CableVector::<M>::zeros_generic(m, U1);
+    let mut reduced = wm.clone();
     let mut wrench = *w;
-    let mut best: Option<(SVector<f64, M>, f64)> = None;
+    let mut best: Option<(CableVector<M>, f64)> = None;
     let mut passes = 0;
-    let mut free_count = M;
+    let mut free_count = m.value();
     loop {
-        let qr = Qr::new(reduced.transpose());
+        let qr = Qr::<M, Const<N>>::new(reduced.transpose());
         if !qr.is_full_rank(RANK_TOLERANCE) {
             break;
         }
@@ -665,7 +780,7 @@ fn improved_closed_form<const N: usize, const M: usize>(
         let mut tau = pott(&qr, &wrench, &reduced, &mid);
         let mut worst = None;
         let mut worst_amount = 0.0;
-        for i in 0..M {
+        for i in 0..m.value() {
             if !free[i] {
                 tau[i] = fixed_value[i];
                 continue;

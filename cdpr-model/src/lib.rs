@@ -2,10 +2,18 @@
 //! model files.
 //!
 //! A robot is described by a [`RobotModel`] (cables, winch, cable material, platform),
-//! which files are read into and which is validated once. For the per-tick math, fix its
-//! sizes with [`Robot<N, M>`](Robot): n degrees of freedom, m cables, all nalgebra
-//! fixed-size types, no allocation. Conventions (DESIGN section 2): `R = Rx Ry Rz`,
-//! `u_i` points from the platform towards the base, `f = W tau`, `W tau + w_e = 0`.
+//! which files are read into and which is validated once. The math runs on a
+//! [`GenericRobot<N, M>`](GenericRobot) built from it: n = `N` degrees of freedom fixed at
+//! compile time, m cables counted by the nalgebra dimension `M`:
+//!
+//! * [`Robot<N, M>`](Robot) (`M = Const<m>`): m fixed at compile time, nalgebra's
+//!   fixed-size types, no allocation: the per-tick path of controllers and simulators;
+//! * [`DynRobot<N>`](DynRobot) (`M = Dyn`): m read from the model, per-cable data on the
+//!   heap: for tools that load robots of any size.
+//!
+//! Generic code over both states one bound, `where DefaultAllocator: CableAllocator<N, M>`
+//! ([`CableAllocator`]). Conventions (DESIGN section 2): `R = Rx Ry Rz`, `u_i` points from
+//! the platform towards the base, `f = W tau`, `W tau + w_e = 0`.
 //!
 //! ```
 //! use cdpr_model::{presets, Robot};
@@ -55,7 +63,10 @@ pub use model::{
 };
 pub use pattern::MotionPattern;
 pub use pose::{PlanarPose, PlanarTwist, SpatialPose, SpatialTwist};
-pub use robot::{DynamicsTerms, PlatformFrame, Robot, Robot3, SpatialRobot, solve_spd};
+pub use robot::{
+    CableAllocator, CablePoints, CableVector, DynRobot, DynamicsTerms, GenericRobot, PlatformFrame,
+    Robot, Robot3, SpatialRobot, WrenchMatrix, solve_spd,
+};
 
 /// The README's examples, compiled and run as doctests.
 #[cfg(doctest)]

@@ -1,15 +1,51 @@
-//! The statically sized robot: geometry and dynamics on the per-tick path.
+//! The robot on the per-tick path: geometry and dynamics.
 //!
-//! Everything here works on nalgebra's fixed-size types and allocates nothing. The spatial
-//! formulas are computed once and projected on the pattern's rows
-//! ([`MotionPattern::spatial_indices`]), so planar and translational robots reuse them.
+//! [`GenericRobot<N, M>`](GenericRobot) has n = `N` degrees of freedom fixed at compile
+//! time and its cables counted by the nalgebra dimension `M`: [`Robot<N, M>`](Robot)
+//! (`M = Const<m>`) keeps every per-cable quantity in arrays and allocates nothing;
+//! [`DynRobot<N>`](DynRobot) (`M = Dyn`) takes its cable count from the model file, for
+//! tools that load robots of any size. Both run the same code. The spatial formulas are
+//! computed once and projected on the pattern's rows ([`MotionPattern::spatial_indices`]),
+//! so planar and translational robots reuse them.
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::allocator::Allocator;
+use nalgebra::{
+    Const, DefaultAllocator, Dim, Dyn, Matrix3, OMatrix, OVector, SMatrix, SVector, U1, Vector3,
+};
 
 use crate::error::{ErrorKind, ModelError, Result};
 use crate::model::RobotModel;
 use crate::pattern::MotionPattern;
 use crate::pose::{euler_rate_matrix, rot_z, rotation_from_euler_xyz, skew};
+
+/// One number per cable (lengths, tensions, velocities): an array for `Const<m>`, a
+/// heap vector for `Dyn`.
+pub type CableVector<M> = OVector<f64, M>;
+
+/// One 3-vector per cable (drawing points, attachments, unit vectors), indexed like an
+/// array: `points[i]` is cable i's `Vector3`.
+pub type CablePoints<M> = OVector<Vector3<f64>, M>;
+
+/// The wrench matrix `W`, n x m.
+pub type WrenchMatrix<const N: usize, M> = OMatrix<f64, Const<N>, M>;
+
+/// The storage every computation on a robot with n = `N` degrees of freedom and cable
+/// dimension `M` needs: per-cable vectors (m), `W` (n x m), `W^T` and the length Jacobian
+/// (m x n), and m x m matrices such as `W^T W`.
+///
+/// Generic code states the one bound `where DefaultAllocator: CableAllocator<N, M>`: the
+/// four nalgebra allocator bounds are supertraits, which the compiler carries to every
+/// use site (plain where-clauses would have to be repeated on every function). It holds
+/// for every `Const<m>` and for `Dyn` through the blanket impl.
+pub trait CableAllocator<const N: usize, M: Dim>:
+    Allocator<M> + Allocator<Const<N>, M> + Allocator<M, Const<N>> + Allocator<M, M>
+{
+}
+
+impl<const N: usize, M: Dim, A> CableAllocator<N, M> for A where
+    A: Allocator<M> + Allocator<Const<N>, M> + Allocator<M, Const<N>> + Allocator<M, M>
+{
+}
 
 /// Position and rotation of the platform frame in the base frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,28 +67,46 @@ pub struct DynamicsTerms<const N: usize> {
     pub gravity: SVector<f64, N>,
 }
 
-/// A robot with n degrees of freedom and m cables known at compile time.
+/// A robot with n = `N` degrees of freedom and cables counted by the nalgebra dimension
+/// `M`; use it through [`Robot<N, M>`](Robot) (m fixed at compile time) or
+/// [`DynRobot<N>`](DynRobot) (m read from the model).
 ///
-/// Build it from a [`RobotModel`] with [`Robot::new`], which validates the model and
-/// checks that its sizes are `(N, M)`. Pose vectors `x` and twists `t` are
-/// `SVector<f64, N>` in the layout of the motion pattern (see [`crate::pose`]).
+/// Build it from a [`RobotModel`] with [`GenericRobot::new`], which validates the model
+/// and checks its sizes. Pose vectors `x` and twists `t` are `SVector<f64, N>` in the
+/// layout of the motion pattern (see [`crate::pose`]); per-cable quantities are
+/// [`CableVector<M>`] and [`CablePoints<M>`].
 #[derive(Debug, Clone)]
-pub struct Robot<const N: usize, const M: usize> {
+pub struct GenericRobot<const N: usize, M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
     model: RobotModel,
-    anchors: [Vector3<f64>; M],
-    attachments: [Vector3<f64>; M],
-    tension_min: SVector<f64, M>,
-    tension_max: SVector<f64, M>,
+    anchors: CablePoints<M>,
+    attachments: CablePoints<M>,
+    tension_min: CableVector<M>,
+    tension_max: CableVector<M>,
 }
+
+/// A robot with n degrees of freedom and m cables known at compile time: every
+/// per-cable quantity is an array, and the per-tick math allocates nothing.
+pub type Robot<const N: usize, const M: usize> = GenericRobot<N, Const<M>>;
+
+/// A robot with n degrees of freedom whose cable count is read from the model at run
+/// time (any m >= n), for file-driven tools; per-cable quantities live on the heap.
+pub type DynRobot<const N: usize> = GenericRobot<N, Dyn>;
 
 /// A spatial 6-DOF robot with m cables.
 pub type SpatialRobot<const M: usize> = Robot<6, M>;
 /// A 3-DOF robot (planar or translational) with m cables.
 pub type Robot3<const M: usize> = Robot<3, M>;
 
-impl<const N: usize, const M: usize> Robot<N, M> {
+impl<const N: usize, M: Dim> GenericRobot<N, M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     /// Validates `model` and fixes its sizes. Fails with
-    /// [`ErrorKind::DimensionMismatch`] when the model is not n = N, m = M.
+    /// [`ErrorKind::DimensionMismatch`] when the model does not have n = N, or, for a
+    /// fixed cable dimension, m = M.
     pub fn new(model: RobotModel) -> Result<Self> {
         model.validate()?;
         if model.dof() != N {
@@ -61,17 +115,32 @@ impl<const N: usize, const M: usize> Robot<N, M> {
                 .with_value(model.dof() as f64)
                 .with_detail(alloc::format!("the robot type has N = {N} degrees of freedom")));
         }
-        if model.cable_count() != M {
+        if let Some(m) = M::try_to_usize()
+            && model.cable_count() != m
+        {
             return Err(ModelError::new(ErrorKind::DimensionMismatch)
                 .with_field("cables")
                 .with_value(model.cable_count() as f64)
-                .with_detail(alloc::format!("the robot type has M = {M} cables")));
+                .with_detail(alloc::format!("the robot type has M = {m} cables")));
         }
-        let anchors = core::array::from_fn(|i| model.cables[i].anchor);
-        let attachments = core::array::from_fn(|i| model.cables[i].attachment);
-        let tension_min = SVector::from_fn(|i, _| model.cables[i].tension_min);
-        let tension_max = SVector::from_fn(|i, _| model.cables[i].tension_max);
-        Ok(Robot { model, anchors, attachments, tension_min, tension_max })
+        let m = M::from_usize(model.cable_count());
+        let cables = &model.cables;
+        let anchors = CablePoints::from_fn_generic(m, U1, |i, _| cables[i].anchor);
+        let attachments = CablePoints::from_fn_generic(m, U1, |i, _| cables[i].attachment);
+        let tension_min = CableVector::from_fn_generic(m, U1, |i, _| cables[i].tension_min);
+        let tension_max = CableVector::from_fn_generic(m, U1, |i, _| cables[i].tension_max);
+        Ok(GenericRobot { model, anchors, attachments, tension_min, tension_max })
+    }
+
+    /// The number of cables m.
+    pub fn cable_count(&self) -> usize {
+        self.tension_min.len()
+    }
+
+    /// The cable dimension as a value of `M`, for building per-cable nalgebra values
+    /// (`CableVector::zeros_generic(robot.cable_dim(), U1)`).
+    pub fn cable_dim(&self) -> M {
+        self.tension_min.shape_generic().0
     }
 
     /// The definition this robot was built from.
@@ -85,37 +154,47 @@ impl<const N: usize, const M: usize> Robot<N, M> {
     }
 
     /// Drawing points `a_i` (base frame).
-    pub fn anchors(&self) -> &[Vector3<f64>; M] {
+    pub fn anchors(&self) -> &CablePoints<M> {
         &self.anchors
     }
 
     /// Attachment points `b_i` (platform frame).
-    pub fn attachments(&self) -> &[Vector3<f64>; M] {
+    pub fn attachments(&self) -> &CablePoints<M> {
         &self.attachments
     }
 
     /// Per-cable minimum tensions.
-    pub fn tension_min(&self) -> &SVector<f64, M> {
+    pub fn tension_min(&self) -> &CableVector<M> {
         &self.tension_min
     }
 
     /// Per-cable maximum tensions.
-    pub fn tension_max(&self) -> &SVector<f64, M> {
+    pub fn tension_max(&self) -> &CableVector<M> {
         &self.tension_max
     }
 
-    /// Replaces the tension limits (all cables), keeping the model consistent.
+    /// Replaces the tension limits (all cables), keeping the model consistent. Fails
+    /// with [`ErrorKind::DimensionMismatch`] when a vector does not have m entries.
     pub fn set_tension_limits(
         &mut self,
-        tension_min: &SVector<f64, M>,
-        tension_max: &SVector<f64, M>,
+        tension_min: &CableVector<M>,
+        tension_max: &CableVector<M>,
     ) -> Result<()> {
+        let m = self.cable_count();
+        for (v, field) in [(tension_min, "tension_min"), (tension_max, "tension_max")] {
+            if v.len() != m {
+                return Err(ModelError::new(ErrorKind::DimensionMismatch)
+                    .with_field(field)
+                    .with_value(v.len() as f64)
+                    .with_detail(alloc::format!("the robot has {m} cables")));
+            }
+        }
         let mut model = self.model.clone();
-        for i in 0..M {
+        for i in 0..m {
             model.cables[i].tension_min = tension_min[i];
             model.cables[i].tension_max = tension_max[i];
         }
-        *self = Robot::new(model)?;
+        *self = Self::new(model)?;
         Ok(())
     }
 
@@ -137,58 +216,100 @@ impl<const N: usize, const M: usize> Robot<N, M> {
     }
 
     /// The base-frame attachment offsets `R b_i`.
-    pub fn rotated_attachments(&self, frame: &PlatformFrame) -> [Vector3<f64>; M] {
-        core::array::from_fn(|i| frame.rotation * self.attachments[i])
+    pub fn rotated_attachments(&self, frame: &PlatformFrame) -> CablePoints<M> {
+        self.attachments.map(|b| frame.rotation * b)
     }
 
     /// Cable vectors `l_i = a_i - p - R b_i` (point-anchor model), from the platform
     /// towards the base.
-    pub fn cable_vectors(&self, x: &SVector<f64, N>) -> [Vector3<f64>; M] {
+    pub fn cable_vectors(&self, x: &SVector<f64, N>) -> CablePoints<M> {
         let f = self.frame(x);
-        core::array::from_fn(|i| self.anchors[i] - f.position - f.rotation * self.attachments[i])
+        CablePoints::from_fn_generic(self.cable_dim(), U1, |i, _| self.cable_vector(&f, i))
+    }
+
+    /// The cable vector `l_i = a_i - p - R b_i` of cable `i` with the platform at `frame`
+    /// (for loops that keep their own buffers).
+    pub fn cable_vector(&self, frame: &PlatformFrame, i: usize) -> Vector3<f64> {
+        self.anchors[i] - frame.position - frame.rotation * self.attachments[i]
     }
 
     /// Cable lengths `|l_i|` (point-anchor model).
-    pub fn lengths(&self, x: &SVector<f64, N>) -> SVector<f64, M> {
-        let v = self.cable_vectors(x);
-        SVector::from_fn(|i, _| v[i].norm())
+    pub fn lengths(&self, x: &SVector<f64, N>) -> CableVector<M> {
+        self.cable_vectors(x).map(|v| v.norm())
     }
 
     /// Unit vectors `u_i = l_i / |l_i|`. A zero-length cable gives a zero vector.
-    pub fn unit_vectors(&self, x: &SVector<f64, N>) -> [Vector3<f64>; M] {
-        let v = self.cable_vectors(x);
-        core::array::from_fn(|i| v[i].try_normalize(0.0).unwrap_or_else(Vector3::zeros))
+    pub fn unit_vectors(&self, x: &SVector<f64, N>) -> CablePoints<M> {
+        self.cable_vectors(x).map(|v| v.try_normalize(0.0).unwrap_or_else(Vector3::zeros))
     }
 
     /// The wrench matrix `W` (n x m) of the point-anchor model: column i is
     /// `[u_i; (R b_i) x u_i]` projected on the pattern, so that `f = W tau`.
-    pub fn wrench_matrix(&self, x: &SVector<f64, N>) -> SMatrix<f64, N, M> {
+    pub fn wrench_matrix(&self, x: &SVector<f64, N>) -> WrenchMatrix<N, M> {
+        let mut w = WrenchMatrix::<N, M>::zeros_generic(Const::<N>, self.cable_dim());
+        self.wrench_matrix_to(x, &mut w);
+        w
+    }
+
+    /// [`GenericRobot::wrench_matrix`] written into `out`, which a [`DynRobot`] caller
+    /// can keep from pose to pose instead of allocating a new matrix.
+    ///
+    /// # Panics
+    /// When `out` does not have one column per cable.
+    pub fn wrench_matrix_to(&self, x: &SVector<f64, N>, out: &mut WrenchMatrix<N, M>) {
+        let m = self.cable_count();
+        assert!(out.ncols() == m, "wrench_matrix_to: {} columns for {m} cables", out.ncols());
         let f = self.frame(x);
-        let rb = self.rotated_attachments(&f);
-        let units: [Vector3<f64>; M] = core::array::from_fn(|i| {
-            (self.anchors[i] - f.position - rb[i]).try_normalize(0.0).unwrap_or_else(Vector3::zeros)
-        });
-        self.wrench_matrix_from(&rb, &units)
+        for i in 0..m {
+            let rb = f.rotation * self.attachments[i];
+            let u = (self.anchors[i] - f.position - rb)
+                .try_normalize(0.0)
+                .unwrap_or_else(Vector3::zeros);
+            self.set_wrench_column(out, i, &rb, &u);
+        }
     }
 
     /// `W` from base-frame attachment offsets `R b_i` and unit vectors `u_i`. The pulley
     /// model of `cdpr-kinematics` reuses this with its own unit vectors.
+    ///
+    /// # Panics
+    /// When either argument does not have one entry per cable (only possible with
+    /// [`DynRobot`]).
     pub fn wrench_matrix_from(
         &self,
-        rotated_attachments: &[Vector3<f64>; M],
-        units: &[Vector3<f64>; M],
-    ) -> SMatrix<f64, N, M> {
-        let rows = self.model.motion_pattern.spatial_indices();
-        let mut w = SMatrix::<f64, N, M>::zeros();
-        for i in 0..M {
-            let u = units[i];
-            let moment = rotated_attachments[i].cross(&u);
-            let spatial = [u.x, u.y, u.z, moment.x, moment.y, moment.z];
-            for (r, &k) in rows.iter().enumerate() {
-                w[(r, i)] = spatial[k];
-            }
+        rotated_attachments: &CablePoints<M>,
+        units: &CablePoints<M>,
+    ) -> WrenchMatrix<N, M> {
+        let m = self.cable_dim();
+        assert!(
+            rotated_attachments.len() == m.value() && units.len() == m.value(),
+            "wrench_matrix_from: {} offsets and {} unit vectors for {} cables",
+            rotated_attachments.len(),
+            units.len(),
+            m.value()
+        );
+        let mut w = WrenchMatrix::<N, M>::zeros_generic(Const::<N>, m);
+        for i in 0..m.value() {
+            self.set_wrench_column(&mut w, i, &rotated_attachments[i], &units[i]);
         }
         w
+    }
+
+    /// Column i of `W`: `[u_i; (R b_i) x u_i]` projected on the pattern's rows (all n of
+    /// them, so every entry of the column is written).
+    fn set_wrench_column(
+        &self,
+        w: &mut WrenchMatrix<N, M>,
+        i: usize,
+        rotated_attachment: &Vector3<f64>,
+        u: &Vector3<f64>,
+    ) {
+        let rows = self.model.motion_pattern.spatial_indices();
+        let moment = rotated_attachment.cross(u);
+        let spatial = [u.x, u.y, u.z, moment.x, moment.y, moment.z];
+        for (r, &k) in rows.iter().enumerate() {
+            w[(r, i)] = spatial[k];
+        }
     }
 
     /// Projects a spatial 6-vector on the pattern's rows.
@@ -260,7 +381,7 @@ impl<const N: usize, const M: usize> Robot<N, M> {
         &self,
         x: &SVector<f64, N>,
         t: &SVector<f64, N>,
-        tau: &SVector<f64, M>,
+        tau: &CableVector<M>,
         w_ext: &SVector<f64, N>,
     ) -> Result<SVector<f64, N>> {
         let d = self.dynamics(x, t);

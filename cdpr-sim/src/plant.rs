@@ -729,8 +729,8 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
         let omega = Vector3::new(spatial[3], spatial[4], spatial[5]);
         let anchors = robot.anchors();
         let attachments = robot.attachments();
-        let mut rotated = [Vector3::zeros(); M];
-        let mut units = [Vector3::zeros(); M];
+        let mut rotated = SVector::<Vector3<f64>, M>::from_element(Vector3::zeros());
+        let mut units = SVector::<Vector3<f64>, M>::from_element(Vector3::zeros());
         for i in 0..M {
             let rb = frame.rotation * attachments[i];
             let cable = anchors[i] - frame.position - rb;

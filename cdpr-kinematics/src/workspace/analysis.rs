@@ -5,16 +5,17 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::vec;
 use std::vec::Vec;
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, SVector, U1, Vector3};
 use rayon::prelude::*;
 
-use cdpr_model::{MotionPattern, Robot};
+use cdpr_model::{CableAllocator, CablePoints, GenericRobot, MotionPattern, WrenchMatrix};
 
 use super::error::{Result, WorkspaceError};
 use super::grid::{PoseGrid, pose_vector};
 use super::interference::{InterferenceReport, InterferenceScene};
 use super::spec::{Criteria, MetricSelection, RequiredWrench};
-use super::statics::{StaticsSolver, capacity_margin, condition_number};
+use super::statics::{GenericStaticsSolver, capacity_margin, condition_number};
 
 /// What was found at one pose. Criteria and metrics that were not asked for are `None`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -168,21 +169,36 @@ impl Metric {
 /// assert!(!map.inside[19]); // z = 2.45 m
 /// # Ok::<(), cdpr_kinematics::workspace::WorkspaceError>(())
 /// ```
+///
+/// Generic over the cable dimension `M`: [`WorkspaceAnalyzer<N, M>`] for a
+/// [`Robot<N, M>`](cdpr_model::Robot), [`DynWorkspaceAnalyzer<N>`] for a
+/// [`DynRobot<N>`](cdpr_model::DynRobot) of any cable count.
 #[derive(Debug, Clone)]
-pub struct WorkspaceAnalyzer<const N: usize, const M: usize> {
-    robot: Robot<N, M>,
+pub struct GenericWorkspaceAnalyzer<const N: usize, M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
+    robot: GenericRobot<N, M>,
     criteria: Criteria<N>,
     metrics: MetricSelection,
     scene: Option<InterferenceScene>,
 }
 
-impl<const N: usize, const M: usize> WorkspaceAnalyzer<N, M> {
+/// [`GenericWorkspaceAnalyzer`] of a robot with m cables fixed at compile time.
+pub type WorkspaceAnalyzer<const N: usize, const M: usize> = GenericWorkspaceAnalyzer<N, Const<M>>;
+/// [`GenericWorkspaceAnalyzer`] of a robot whose cable count is known at run time.
+pub type DynWorkspaceAnalyzer<const N: usize> = GenericWorkspaceAnalyzer<N, Dyn>;
+
+impl<const N: usize, M: Dim> GenericWorkspaceAnalyzer<N, M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     /// An analyzer with the robot's tension limits.
     ///
     /// # Errors
     /// Invalid wrenches, length limits or interference geometry.
     pub fn new(
-        robot: Robot<N, M>,
+        robot: GenericRobot<N, M>,
         criteria: Criteria<N>,
         metrics: MetricSelection,
     ) -> Result<Self> {
@@ -196,11 +212,11 @@ impl<const N: usize, const M: usize> WorkspaceAnalyzer<N, M> {
             Some(opts) => Some(InterferenceScene::new(&robot, opts)?),
             None => None,
         };
-        Ok(WorkspaceAnalyzer { robot, criteria, metrics, scene })
+        Ok(GenericWorkspaceAnalyzer { robot, criteria, metrics, scene })
     }
 
     /// The robot.
-    pub fn robot(&self) -> &Robot<N, M> {
+    pub fn robot(&self) -> &GenericRobot<N, M> {
         &self.robot
     }
 
@@ -214,12 +230,17 @@ impl<const N: usize, const M: usize> WorkspaceAnalyzer<N, M> {
         self.scene.as_ref()
     }
 
-    /// A per-thread evaluator (it owns the feasibility solver's storage).
-    pub fn evaluator(&self) -> PoseEvaluator<'_, N, M> {
-        PoseEvaluator {
+    /// A per-thread evaluator. It owns the feasibility solver's storage and the per-pose
+    /// buffers (`W`, the platform points), so that evaluating a pose allocates nothing
+    /// for the standard criteria, with a fixed or a run-time cable count.
+    pub fn evaluator(&self) -> GenericPoseEvaluator<'_, N, M> {
+        let m = self.robot.cable_dim();
+        GenericPoseEvaluator {
             analyzer: self,
-            solver: StaticsSolver::new(),
+            solver: GenericStaticsSolver::new_generic(m),
             wrenches: Vec::with_capacity(1 << N.min(16)),
+            w: WrenchMatrix::<N, M>::zeros_generic(Const::<N>, m),
+            points: CablePoints::from_element_generic(m, U1, Vector3::zeros()),
         }
     }
 
@@ -238,7 +259,10 @@ impl<const N: usize, const M: usize> WorkspaceAnalyzer<N, M> {
     ///
     /// # Errors
     /// The first failing pose's error.
-    pub fn evaluate_poses(&self, poses: &[SVector<f64, N>]) -> Result<Vec<PoseReport>> {
+    pub fn evaluate_poses(&self, poses: &[SVector<f64, N>]) -> Result<Vec<PoseReport>>
+    where
+        Self: Sync,
+    {
         poses.par_iter().map_init(|| self.evaluator(), |ev, x| ev.evaluate(x)).collect()
     }
 
@@ -251,7 +275,10 @@ impl<const N: usize, const M: usize> WorkspaceAnalyzer<N, M> {
         &self,
         grid: &PoseGrid,
         progress: Option<&(dyn Fn(Progress) + Sync)>,
-    ) -> Result<WorkspaceMap> {
+    ) -> Result<WorkspaceMap>
+    where
+        Self: Sync,
+    {
         let pattern = self.robot.motion_pattern();
         grid.validate_for(pattern)?;
         let total = grid.pose_count();
@@ -301,16 +328,29 @@ impl<const N: usize, const M: usize> WorkspaceAnalyzer<N, M> {
     }
 }
 
-/// Evaluates poses one at a time, reusing its solver; get one per thread from
-/// [`WorkspaceAnalyzer::evaluator`].
+/// Evaluates poses one at a time, reusing its solver and buffers; get one per thread from
+/// [`GenericWorkspaceAnalyzer::evaluator`].
 #[derive(Debug, Clone)]
-pub struct PoseEvaluator<'a, const N: usize, const M: usize> {
-    analyzer: &'a WorkspaceAnalyzer<N, M>,
-    solver: StaticsSolver<N, M>,
+pub struct GenericPoseEvaluator<'a, const N: usize, M: Dim>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    analyzer: &'a GenericWorkspaceAnalyzer<N, M>,
+    solver: GenericStaticsSolver<N, M>,
     wrenches: Vec<SVector<f64, N>>,
+    w: WrenchMatrix<N, M>,
+    points: CablePoints<M>,
 }
 
-impl<const N: usize, const M: usize> PoseEvaluator<'_, N, M> {
+/// [`GenericPoseEvaluator`] of a robot with m cables fixed at compile time.
+pub type PoseEvaluator<'a, const N: usize, const M: usize> = GenericPoseEvaluator<'a, N, Const<M>>;
+/// [`GenericPoseEvaluator`] of a robot whose cable count is known at run time.
+pub type DynPoseEvaluator<'a, const N: usize> = GenericPoseEvaluator<'a, N, Dyn>;
+
+impl<const N: usize, M: Dim> GenericPoseEvaluator<'_, N, M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     /// Evaluates the pose `x` (the pose vector of the motion pattern).
     ///
     /// # Errors
@@ -330,14 +370,19 @@ impl<const N: usize, const M: usize> PoseEvaluator<'_, N, M> {
         let (lo, hi) = (robot.tension_min(), robot.tension_max());
         let mut report = PoseReport { inside: true, ..PoseReport::default() };
         if let Some(limits) = &a.criteria.cable_length {
-            let ok = robot.lengths(x).iter().all(|&l| l >= limits.min && l <= limits.max);
+            let frame = robot.frame(x);
+            let ok = (0..robot.cable_count()).all(|i| {
+                let l = robot.cable_vector(&frame, i).norm();
+                l >= limits.min && l <= limits.max
+            });
             report.cable_length_ok = Some(ok);
             report.inside &= ok;
         }
         let needs_w =
             a.criteria.wrench_feasible.is_some() || a.criteria.wrench_closure || a.metrics.any();
         if needs_w {
-            let w = robot.wrench_matrix(x);
+            robot.wrench_matrix_to(x, &mut self.w);
+            let w = &self.w;
             let required = a.criteria.wrench_feasible.unwrap_or(RequiredWrench::Gravity);
             let needs_wrenches = a.criteria.wrench_feasible.is_some()
                 || a.metrics.capacity_margin
@@ -346,30 +391,32 @@ impl<const N: usize, const M: usize> PoseEvaluator<'_, N, M> {
                 required.vertices(&robot.gravity_wrench(x), &mut self.wrenches);
             }
             if a.criteria.wrench_feasible.is_some() {
-                let ok = self.solver.balances_all(&w, &self.wrenches, lo, hi)?;
+                let ok = self.solver.balances_all(w, &self.wrenches, lo, hi)?;
                 report.wrench_feasible = Some(ok);
                 report.inside &= ok;
             }
             if a.criteria.wrench_closure {
-                let ok = self.solver.wrench_closure(&w)?;
+                let ok = self.solver.wrench_closure(w)?;
                 report.wrench_closure = Some(ok);
                 report.inside &= ok;
             }
             if a.metrics.capacity_margin {
-                report.capacity_margin = Some(capacity_margin(&w, lo, hi, &self.wrenches));
+                report.capacity_margin = Some(capacity_margin(w, lo, hi, &self.wrenches));
             }
             if a.metrics.tension_margin {
-                report.tension_margin = self.solver.tension_margin(&w, &self.wrenches, lo, hi)?;
+                report.tension_margin = self.solver.tension_margin(w, &self.wrenches, lo, hi)?;
             }
             if a.metrics.condition_number {
-                report.condition_number = Some(condition_number(&w));
+                report.condition_number = Some(condition_number(w));
             }
         }
         if let Some(scene) = &a.scene {
             let frame = robot.frame(x);
-            let rb = robot.rotated_attachments(&frame);
-            let points = core::array::from_fn(|i| frame.position + rb[i]);
-            let r = scene.check(&frame, &points, robot.anchors());
+            let attachments = robot.attachments();
+            for i in 0..robot.cable_count() {
+                self.points[i] = frame.position + frame.rotation * attachments[i];
+            }
+            let r = scene.check(&frame, &self.points, robot.anchors());
             report.inside &= r.is_free();
             report.interference = Some(r);
         }

@@ -54,6 +54,17 @@ pub enum WorkspaceError {
     /// The platform shape could not be built for the interference checks.
     #[error("platform shape: {0}")]
     InvalidPlatformShape(String),
+    /// A vector or matrix without one entry per cable of the solver it is given to (only
+    /// possible with a cable count known at run time).
+    #[error("`{field}` has {got} entries, expected {expected} (one per cable)")]
+    Dimension {
+        /// The argument at fault.
+        field: &'static str,
+        /// The solver's cable count.
+        expected: usize,
+        /// The entries given.
+        got: usize,
+    },
     /// The robot model was rejected.
     #[error("robot model: {0}")]
     Model(#[from] ModelError),

@@ -35,7 +35,10 @@ use parry3d_f64::math::{Pose, Rotation, Vector};
 use parry3d_f64::query;
 use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Segment, Shape};
 
-use cdpr_model::{PlatformFrame, PlatformShape, Robot};
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim};
+
+use cdpr_model::{CableAllocator, CablePoints, GenericRobot, PlatformFrame, PlatformShape};
 
 use super::error::{Result, WorkspaceError, check_finite};
 
@@ -226,10 +229,13 @@ impl InterferenceScene {
     /// # Errors
     /// A negative or non-finite diameter or clearance, a degenerate obstacle or platform
     /// hull, a non-finite obstacle pose.
-    pub fn new<const N: usize, const M: usize>(
-        robot: &Robot<N, M>,
+    pub fn new<const N: usize, M: Dim>(
+        robot: &GenericRobot<N, M>,
         options: &InterferenceOptions,
-    ) -> Result<Self> {
+    ) -> Result<Self>
+    where
+        DefaultAllocator: CableAllocator<N, M>,
+    {
         let model = robot.model();
         let diameter = options.cable_diameter.unwrap_or(model.cable_properties.diameter);
         check_finite("cable_diameter", diameter)?;
@@ -306,8 +312,9 @@ impl InterferenceScene {
         let mut pairs = Vec::new();
         if options.cable_cable {
             let (a, b) = (robot.anchors(), robot.attachments());
-            for i in 0..M {
-                for j in i + 1..M {
+            let m = robot.cable_count();
+            for i in 0..m {
+                for j in i + 1..m {
                     let shared = (a[i] - a[j]).norm() <= 1e-9 || (b[i] - b[j]).norm() <= 1e-9;
                     if !shared {
                         pairs.push((i, j));
@@ -343,12 +350,19 @@ impl InterferenceScene {
 
     /// Runs the checks for the platform at `frame`, with the cables from
     /// `platform_points[i]` (`p + R b_i`, base frame) to `anchors[i]`.
-    pub fn check<const M: usize>(
+    ///
+    /// # Panics
+    /// When the points are fewer than the cables of the robot the scene was built for.
+    pub fn check<M: Dim>(
         &self,
         frame: &PlatformFrame,
-        platform_points: &[Vector3<f64>; M],
-        anchors: &[Vector3<f64>; M],
-    ) -> InterferenceReport {
+        platform_points: &CablePoints<M>,
+        anchors: &CablePoints<M>,
+    ) -> InterferenceReport
+    where
+        DefaultAllocator: Allocator<M>,
+    {
+        let m = platform_points.len();
         let mut report =
             InterferenceReport { min_cable_distance: f64::INFINITY, ..Default::default() };
         for &(i, j) in &self.pairs {
@@ -370,7 +384,7 @@ impl InterferenceScene {
         if self.cable_platform
             && let (Some((collider, _)), Some(pp)) = (&self.platform, &platform_pose)
         {
-            for i in 0..M {
+            for i in 0..m {
                 let l = anchors[i] - platform_points[i];
                 let len = l.norm();
                 if len <= self.clearance {
@@ -384,7 +398,7 @@ impl InterferenceScene {
                 }
             }
         }
-        'cables: for i in 0..M {
+        'cables: for i in 0..m {
             if self.obstacles.is_empty() {
                 break;
             }

@@ -54,7 +54,10 @@ mod output;
 mod spec;
 mod statics;
 
-pub use analysis::{Metric, PoseEvaluator, PoseReport, Progress, WorkspaceAnalyzer, WorkspaceMap};
+pub use analysis::{
+    DynPoseEvaluator, DynWorkspaceAnalyzer, GenericPoseEvaluator, GenericWorkspaceAnalyzer, Metric,
+    PoseEvaluator, PoseReport, Progress, WorkspaceAnalyzer, WorkspaceMap,
+};
 pub use error::{Result, WorkspaceError};
 pub use grid::{Axis, OrientationSet, PoseGrid, PositionGrid, pose_vector};
 pub use interference::{
@@ -63,4 +66,7 @@ pub use interference::{
 };
 pub use output::{Plane, SectionPlot, csv_string, section_svg, write_csv, write_svg};
 pub use spec::{Criteria, LengthLimits, MetricSelection, RequiredWrench};
-pub use statics::{RANK_TOLERANCE, StaticsSolver, capacity_margin, condition_number};
+pub use statics::{
+    DynStaticsSolver, GenericStaticsSolver, RANK_TOLERANCE, StaticsSolver, capacity_margin,
+    condition_number,
+};

@@ -3,11 +3,13 @@
 //! All tests work on the wrench matrix `W` (n x m) of a pose and the tension limits, so
 //! they apply to any model of `W` (point anchors, pulleys).
 
-use nalgebra::{DMatrix, SMatrix, SVector};
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DMatrix, DefaultAllocator, Dim, Dyn, SVector, U1};
 
+use cdpr_model::{CableAllocator, CableVector, WrenchMatrix};
 use cdpr_qp::{Feasibility, FeasibilityResult};
 
-use super::error::Result;
+use super::error::{Result, WorkspaceError};
 
 /// Relative threshold on `sigma_min / sigma_max` under which `W` counts as rank deficient.
 pub const RANK_TOLERANCE: f64 = 1e-10;
@@ -31,17 +33,29 @@ pub const RANK_TOLERANCE: f64 = 1e-10;
 /// scales gives `y^T (W tau - b) >= -1e-9 S` at any point it accepts), so a shortcut
 /// answer is always the answer the simplex would give: membership does not depend on
 /// the order in which poses are visited. Turn it off with
-/// [`StaticsSolver::set_certificate_reuse`].
+/// [`GenericStaticsSolver::set_certificate_reuse`].
+///
+/// Generic over the cable dimension `M`: [`StaticsSolver<N, M>`] for a fixed m,
+/// [`DynStaticsSolver<N>`] for one given at construction.
 #[derive(Debug, Clone)]
-pub struct StaticsSolver<const N: usize, const M: usize> {
+pub struct GenericStaticsSolver<const N: usize, M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
     feasibility: Feasibility,
     rhs: [f64; N],
-    lo: [f64; M],
-    hi: [f64; M],
-    tensions: SVector<f64, M>,
+    lo: CableVector<M>,
+    hi: CableVector<M>,
+    tensions: CableVector<M>,
     certificate: Option<[f64; N]>,
     reuse: bool,
 }
+
+/// [`GenericStaticsSolver`] of m cables fixed at compile time.
+pub type StaticsSolver<const N: usize, const M: usize> = GenericStaticsSolver<N, Const<M>>;
+/// [`GenericStaticsSolver`] of a cable count given at construction
+/// ([`GenericStaticsSolver::new_generic`] with `Dyn(m)`).
+pub type DynStaticsSolver<const N: usize> = GenericStaticsSolver<N, Dyn>;
 
 impl<const N: usize, const M: usize> Default for StaticsSolver<N, M> {
     fn default() -> Self {
@@ -52,15 +66,30 @@ impl<const N: usize, const M: usize> Default for StaticsSolver<N, M> {
 impl<const N: usize, const M: usize> StaticsSolver<N, M> {
     /// A solver for n x m wrench matrices.
     pub fn new() -> Self {
-        StaticsSolver {
-            feasibility: Feasibility::new(M, N),
+        Self::new_generic(Const::<M>)
+    }
+}
+
+impl<const N: usize, M: Dim> GenericStaticsSolver<N, M>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    /// A solver for n x m wrench matrices, m given as `Const::<m>` or `Dyn(m)`.
+    pub fn new_generic(cables: M) -> Self {
+        GenericStaticsSolver {
+            feasibility: Feasibility::new(cables.value(), N),
             rhs: [0.0; N],
-            lo: [0.0; M],
-            hi: [0.0; M],
-            tensions: SVector::zeros(),
+            lo: CableVector::zeros_generic(cables, U1),
+            hi: CableVector::zeros_generic(cables, U1),
+            tensions: CableVector::zeros_generic(cables, U1),
             certificate: None,
             reuse: true,
         }
+    }
+
+    /// The number of cables m the solver is sized for.
+    pub fn cable_count(&self) -> usize {
+        self.lo.len()
     }
 
     /// Turns the reuse of the last infeasibility certificate on (the default) or off.
@@ -77,35 +106,55 @@ impl<const N: usize, const M: usize> StaticsSolver<N, M> {
     ///
     /// # Errors
     /// [`WorkspaceError::Solver`](super::WorkspaceError::Solver) on non-finite input or
-    /// crossed limits.
+    /// crossed limits; [`WorkspaceError::Dimension`] when `W` or a limit does not have
+    /// one entry per cable of the solver.
     pub fn balances(
         &mut self,
-        w: &SMatrix<f64, N, M>,
+        w: &WrenchMatrix<N, M>,
         wrench: &SVector<f64, N>,
-        tension_min: &SVector<f64, M>,
-        tension_max: &SVector<f64, M>,
+        tension_min: &CableVector<M>,
+        tension_max: &CableVector<M>,
     ) -> Result<bool> {
-        for k in 0..N {
-            self.rhs[k] = -wrench[k];
-        }
-        self.lo.copy_from_slice(tension_min.as_slice());
-        self.hi.copy_from_slice(tension_max.as_slice());
-        self.solve(w)
+        self.balances_shifted(w, core::slice::from_ref(wrench), tension_min, 0.0, tension_max)
     }
 
     /// Whether every external wrench of `wrenches` can be balanced within the limits.
     ///
     /// # Errors
-    /// As [`StaticsSolver::balances`].
+    /// As [`GenericStaticsSolver::balances`].
     pub fn balances_all(
         &mut self,
-        w: &SMatrix<f64, N, M>,
+        w: &WrenchMatrix<N, M>,
         wrenches: &[SVector<f64, N>],
-        tension_min: &SVector<f64, M>,
-        tension_max: &SVector<f64, M>,
+        tension_min: &CableVector<M>,
+        tension_max: &CableVector<M>,
     ) -> Result<bool> {
+        self.balances_shifted(w, wrenches, tension_min, 0.0, tension_max)
+    }
+
+    /// [`GenericStaticsSolver::balances_all`] with the minimum tensions raised by
+    /// `delta` (0 for the limits themselves), loaded into the solver's own buffers.
+    fn balances_shifted(
+        &mut self,
+        w: &WrenchMatrix<N, M>,
+        wrenches: &[SVector<f64, N>],
+        tension_min: &CableVector<M>,
+        delta: f64,
+        tension_max: &CableVector<M>,
+    ) -> Result<bool> {
+        let m = self.cable_count();
+        check_len("W", w.ncols(), m)?;
+        check_len("tension_min", tension_min.len(), m)?;
+        check_len("tension_max", tension_max.len(), m)?;
+        for i in 0..m {
+            self.lo[i] = if delta == 0.0 { tension_min[i] } else { tension_min[i] + delta };
+        }
+        self.hi.copy_from(tension_max);
         for wrench in wrenches {
-            if !self.balances(w, wrench, tension_min, tension_max)? {
+            for k in 0..N {
+                self.rhs[k] = -wrench[k];
+            }
+            if !self.solve(w)? {
                 return Ok(false);
             }
         }
@@ -121,14 +170,18 @@ impl<const N: usize, const M: usize> StaticsSolver<N, M> {
     /// Robots with `m <= n` are never in wrench closure.
     ///
     /// # Errors
-    /// [`WorkspaceError::Solver`](super::WorkspaceError::Solver) on non-finite `W`.
-    pub fn wrench_closure(&mut self, w: &SMatrix<f64, N, M>) -> Result<bool> {
-        if M <= N || condition_number(w) > 1.0 / RANK_TOLERANCE {
+    /// [`WorkspaceError::Solver`](super::WorkspaceError::Solver) on non-finite `W`;
+    /// [`WorkspaceError::Dimension`] when `W` does not have one column per cable of the
+    /// solver.
+    pub fn wrench_closure(&mut self, w: &WrenchMatrix<N, M>) -> Result<bool> {
+        let m = self.cable_count();
+        check_len("W", w.ncols(), m)?;
+        if m <= N || condition_number(w) > 1.0 / RANK_TOLERANCE {
             return Ok(false);
         }
         self.rhs = [0.0; N];
-        self.lo = [1.0; M];
-        self.hi = [f64::INFINITY; M];
+        self.lo.fill(1.0);
+        self.hi.fill(f64::INFINITY);
         self.solve(w)
     }
 
@@ -140,26 +193,25 @@ impl<const N: usize, const M: usize> StaticsSolver<N, M> {
     /// absolute tolerance of `1e-6` N (feasibility is monotone in `delta`).
     ///
     /// # Errors
-    /// As [`StaticsSolver::balances`].
+    /// As [`GenericStaticsSolver::balances`].
     pub fn tension_margin(
         &mut self,
-        w: &SMatrix<f64, N, M>,
+        w: &WrenchMatrix<N, M>,
         wrenches: &[SVector<f64, N>],
-        tension_min: &SVector<f64, M>,
-        tension_max: &SVector<f64, M>,
+        tension_min: &CableVector<M>,
+        tension_max: &CableVector<M>,
     ) -> Result<Option<f64>> {
         if !self.balances_all(w, wrenches, tension_min, tension_max)? {
             return Ok(None);
         }
         let range = (tension_max - tension_min).min();
-        let shifted = |delta: f64| tension_min.map(|v| v + delta);
-        if self.balances_all(w, wrenches, &shifted(range), tension_max)? {
+        if self.balances_shifted(w, wrenches, tension_min, range, tension_max)? {
             return Ok(Some(range));
         }
         let (mut good, mut bad) = (0.0, range);
         while bad - good > 1e-6 {
             let mid = 0.5 * (good + bad);
-            if self.balances_all(w, wrenches, &shifted(mid), tension_max)? {
+            if self.balances_shifted(w, wrenches, tension_min, mid, tension_max)? {
                 good = mid;
             } else {
                 bad = mid;
@@ -168,19 +220,25 @@ impl<const N: usize, const M: usize> StaticsSolver<N, M> {
         Ok(Some(good))
     }
 
-    /// The tensions of the last successful [`StaticsSolver::balances`] (a feasible point,
-    /// not an optimised distribution: use the tension-distribution module for that).
-    pub fn last_tensions(&self) -> &SVector<f64, M> {
+    /// The tensions of the last successful [`GenericStaticsSolver::balances`] (a feasible
+    /// point, not an optimised distribution: use the tension-distribution module for
+    /// that).
+    pub fn last_tensions(&self) -> &CableVector<M> {
         &self.tensions
     }
 
-    fn solve(&mut self, w: &SMatrix<f64, N, M>) -> Result<bool> {
+    fn solve(&mut self, w: &WrenchMatrix<N, M>) -> Result<bool> {
         if let Some(y) = &self.certificate
             && separates(y, w, &self.rhs, &self.lo, &self.hi)
         {
             return Ok(false);
         }
-        match self.feasibility.check(w.as_slice(), &self.rhs, &self.lo, &self.hi)? {
+        match self.feasibility.check(
+            w.as_slice(),
+            &self.rhs,
+            self.lo.as_slice(),
+            self.hi.as_slice(),
+        )? {
             FeasibilityResult::Feasible(x) => {
                 self.tensions.as_mut_slice().copy_from_slice(x);
                 Ok(true)
@@ -200,20 +258,23 @@ impl<const N: usize, const M: usize> StaticsSolver<N, M> {
 /// Whether `y` proves `{W tau = b, lo <= tau <= hi}` empty with a gap of at least
 /// `1e-8 S` (see [`StaticsSolver`]). Infinite bounds make the supremum infinite unless
 /// the corresponding `y^T w_j` is zero; such problems are left to the simplex.
-fn separates<const N: usize, const M: usize>(
+fn separates<const N: usize, M: Dim>(
     y: &[f64; N],
-    w: &SMatrix<f64, N, M>,
+    w: &WrenchMatrix<N, M>,
     b: &[f64; N],
-    lo: &[f64; M],
-    hi: &[f64; M],
-) -> bool {
+    lo: &CableVector<M>,
+    hi: &CableVector<M>,
+) -> bool
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     let mut gap = 0.0;
     let mut scale = 0.0;
     for k in 0..N {
         gap += y[k] * b[k];
         scale += (y[k] * b[k]).abs();
     }
-    for j in 0..M {
+    for j in 0..w.ncols() {
         let col = w.column(j);
         let mut c = 0.0;
         let mut c_abs = 0.0;
@@ -234,8 +295,11 @@ fn separates<const N: usize, const M: usize>(
 /// The condition number `sigma_max / sigma_min` of `W` (2-norm; `+inf` when
 /// `sigma_min = 0`). `W` mixes force rows (dimensionless unit vectors) and moment rows
 /// (m), so the number depends on the length unit: it is reported in SI (metres).
-pub fn condition_number<const N: usize, const M: usize>(w: &SMatrix<f64, N, M>) -> f64 {
-    let sv = DMatrix::from_column_slice(N, M, w.as_slice()).singular_values();
+pub fn condition_number<const N: usize, M: Dim>(w: &WrenchMatrix<N, M>) -> f64
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    let sv = DMatrix::from_column_slice(N, w.ncols(), w.as_slice()).singular_values();
     let max = sv.iter().copied().fold(0.0f64, f64::max);
     let min = sv.iter().copied().fold(f64::INFINITY, f64::min);
     if min > 0.0 { max / min } else { f64::INFINITY }
@@ -267,12 +331,26 @@ pub fn condition_number<const N: usize, const M: usize>(w: &SMatrix<f64, N, M>) 
 /// Guay et al.); scale the moment rows beforehand if another weighting is wanted.
 /// When no n-1 columns are independent (`rank W < n - 1`) the AWS has no facet and
 /// `-inf` is returned.
-pub fn capacity_margin<const N: usize, const M: usize>(
-    w: &SMatrix<f64, N, M>,
-    tension_min: &SVector<f64, M>,
-    tension_max: &SVector<f64, M>,
+///
+/// # Panics
+/// When a limit does not have one entry per column of `W` (only possible with a cable
+/// count known at run time).
+pub fn capacity_margin<const N: usize, M: Dim>(
+    w: &WrenchMatrix<N, M>,
+    tension_min: &CableVector<M>,
+    tension_max: &CableVector<M>,
     wrenches: &[SVector<f64, N>],
-) -> f64 {
+) -> f64
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    let m = w.ncols();
+    assert!(
+        tension_min.len() == m && tension_max.len() == m,
+        "capacity_margin: {} and {} limits for {m} cables",
+        tension_min.len(),
+        tension_max.len()
+    );
     let k = N - 1;
     let mut margin = f64::INFINITY;
     let mut found = false;
@@ -285,7 +363,7 @@ pub fn capacity_margin<const N: usize, const M: usize>(
             found = true;
             let mut up = 0.0;
             let mut down = 0.0;
-            for i in 0..M {
+            for i in 0..m {
                 let p = e.dot(&w.column(i));
                 let (a, b) = (p * tension_min[i], p * tension_max[i]);
                 up += a.max(b);
@@ -296,14 +374,14 @@ pub fn capacity_margin<const N: usize, const M: usize>(
                 margin = margin.min(up - proj).min(proj - down);
             }
         }
-        // Next k-combination of 0..M in lexicographic order.
+        // Next k-combination of 0..m in lexicographic order.
         let mut pos = k;
         loop {
             if pos == 0 {
                 return if found { margin } else { f64::NEG_INFINITY };
             }
             pos -= 1;
-            if idx[pos] < M - k + pos {
+            if idx[pos] < m - k + pos {
                 break;
             }
         }
@@ -316,10 +394,13 @@ pub fn capacity_margin<const N: usize, const M: usize>(
 
 /// The unit vector orthogonal to the columns `cols` (n - 1 of them) of `w`, or `None` when
 /// they are dependent.
-fn facet_normal<const N: usize, const M: usize>(
-    w: &SMatrix<f64, N, M>,
+fn facet_normal<const N: usize, M: Dim>(
+    w: &WrenchMatrix<N, M>,
     cols: &[usize],
-) -> Option<SVector<f64, N>> {
+) -> Option<SVector<f64, N>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
     let mut basis = [SVector::<f64, N>::zeros(); N];
     for (r, &c) in cols.iter().enumerate() {
         let col: SVector<f64, N> = w.column(c).into_owned();
@@ -357,4 +438,8 @@ fn facet_normal<const N: usize, const M: usize>(
     }
     let norm = e.norm();
     if norm == 0.0 { None } else { Some(e / norm) }
+}
+
+fn check_len(field: &'static str, got: usize, expected: usize) -> Result<()> {
+    if got == expected { Ok(()) } else { Err(WorkspaceError::Dimension { field, expected, got }) }
 }
