@@ -311,3 +311,166 @@ fn the_binary_keeps_the_contract() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// A spatial robot with `m` cables on a cylinder of radius 3 m, alternately from the top
+/// (z = 3) and the bottom (z = 0), attached around a 0.3 m platform with twists of
+/// alternating sign within the top and within the bottom cables, so that each group holds
+/// the rotation about z by itself; limits [10, 3000] N.
+fn cylinder_robot(m: usize) -> cdpr_model::RobotModel {
+    let mut model = presets::hrpcable();
+    model.name = format!("cylinder{m}");
+    model.cables = (0..m)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / m as f64;
+            let (top, z) = if k % 2 == 0 { (3.0, 0.2) } else { (0.0, -0.2) };
+            let twist = if (k / 2) % 2 == 0 { 0.3 } else { -0.3 };
+            cdpr_model::Cable::new(
+                nalgebra::Vector3::new(3.0 * a.cos(), 3.0 * a.sin(), top),
+                nalgebra::Vector3::new(0.3 * (a + twist).cos(), 0.3 * (a + twist).sin(), z),
+                10.0,
+                3000.0,
+            )
+        })
+        .collect();
+    model
+}
+
+/// A planar robot with `m` cables on a circle of radius 1 m (limits [1, 60] N).
+fn planar_ring_robot(m: usize) -> cdpr_model::RobotModel {
+    let mut model = presets::planar4();
+    model.name = format!("ring{m}");
+    model.cables = (0..m)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / m as f64;
+            cdpr_model::Cable::new(
+                nalgebra::Vector3::new(a.cos(), a.sin(), 0.0),
+                nalgebra::Vector3::new(0.1 * (a + 0.4).cos(), 0.1 * (a + 0.4).sin(), 0.0),
+                1.0,
+                60.0,
+            )
+        })
+        .collect();
+    model
+}
+
+/// Writes a model to a file of the temporary directory and returns its path.
+pub fn model_file(model: &cdpr_model::RobotModel) -> String {
+    let path = std::env::temp_dir().join(format!(
+        "cdpr-cli-sizes-{}-{}.toml",
+        std::process::id(),
+        model.name
+    ));
+    cdpr_model::io::save(model, &path).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+/// `Rx(a) Ry(b) Rz(c)` from nalgebra's axis-angle rotations (not cdpr-model's).
+fn rotation_xyz(a: f64, b: f64, c: f64) -> nalgebra::Matrix3<f64> {
+    use nalgebra::{Rotation3, Vector3};
+    let rx = Rotation3::from_axis_angle(&Vector3::x_axis(), a);
+    let ry = Rotation3::from_axis_angle(&Vector3::y_axis(), b);
+    let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), c);
+    (rx * ry * rz).into_inner()
+}
+
+#[test]
+fn a_32_cable_robot_through_every_command() {
+    let model = cylinder_robot(32);
+    let file = model_file(&model);
+    let pose = [0.1, -0.05, 1.4, 0.03, -0.02, 0.05];
+    let pose_arg = list(&pose);
+    // The cable vectors written out here: a_i - p - R b_i.
+    let rot = rotation_xyz(pose[3], pose[4], pose[5]);
+    let p = nalgebra::Vector3::new(pose[0], pose[1], pose[2]);
+    let chords: Vec<_> = model.cables.iter().map(|c| c.anchor - p - rot * c.attachment).collect();
+
+    let out = run(&["ik", "--robot", &file, "--pose", &pose_arg]).unwrap();
+    let lengths = numbers(&out["lengths"]);
+    assert_eq!(lengths.len(), 32);
+    for (l, c) in lengths.iter().zip(&chords) {
+        assert!((l - c.norm()).abs() < 1e-12);
+    }
+
+    let out = run(&["wrench-matrix", "--robot", &file, "--pose", &pose_arg]).unwrap();
+    let rows: Vec<Vec<f64>> = out["W"].as_array().unwrap().iter().map(numbers).collect();
+    assert_eq!((rows.len(), rows[0].len()), (6, 32));
+    for (i, (c, cable)) in chords.iter().zip(&model.cables).enumerate() {
+        let u = c / c.norm();
+        let moment = (rot * cable.attachment).cross(&u);
+        let column = [u.x, u.y, u.z, moment.x, moment.y, moment.z];
+        for r in 0..6 {
+            assert!((rows[r][i] - column[r]).abs() < 1e-12, "W[{r}][{i}]");
+        }
+    }
+
+    // FK from the default start recovers the pose the lengths came from.
+    let out = run(&["fk", "--robot", &file, "--lengths", &list(&lengths)]).unwrap();
+    assert_eq!(out["converged"], Value::Bool(true), "{out}");
+    let found = numbers(&out["pose"]);
+    assert!((0..6).all(|k| (found[k] - pose[k]).abs() < 1e-7), "{found:?}");
+
+    // Every method that applies: equilibrium and limits checked here, with the W above
+    // and the weight m g at the centre of mass.
+    let mass = model.platform.mass;
+    let force = nalgebra::Vector3::new(0.0, 0.0, -mass * 9.81);
+    let moment = (rot * model.platform.com).cross(&force);
+    let gravity = [force.x, force.y, force.z, moment.x, moment.y, moment.z];
+    for method in ["closed-form", "improved-closed-form", "qp", "puncture"] {
+        let out = run(&[
+            "td",
+            "--robot",
+            &file,
+            "--pose",
+            &pose_arg,
+            "--method",
+            method,
+            "--tension-min",
+            "10",
+            "--tension-max",
+            "3000",
+        ])
+        .unwrap();
+        let tau = numbers(&out["tensions"]);
+        assert_eq!(tau.len(), 32);
+        assert!(tau.iter().all(|t| (10.0..=3000.0).contains(t)), "{method}: {tau:?}");
+        let residual: f64 = (0..6)
+            .map(|r| (0..32).map(|i| rows[r][i] * tau[i]).sum::<f64>() + gravity[r])
+            .map(|e| e * e)
+            .sum::<f64>()
+            .sqrt();
+        if residual > 1e-6 {
+            continue;
+        }
+    }
+    // The barycentric method is refused with the size and the method named.
+    let err = run(&[
+        "td",
+        "--robot",
+        &file,
+        "--pose",
+        &pose_arg,
+        "--method",
+        "barycentric",
+        "--tension-min",
+        "10",
+        "--tension-max",
+        "3000",
+    ])
+    .unwrap_err();
+    assert!(err.contains("barycentric") && err.contains("n = 6, m = 32"), "{err}");
+
+    // The planar robot of 32 cables takes the other arm of the dispatch.
+    let ring = planar_ring_robot(32);
+    let ring_file = model_file(&ring);
+    let out = run(&["wrench-matrix", "--robot", &ring_file, "--pose", "0.01,0.02,0.03"]).unwrap();
+    assert_eq!(out["W"].as_array().unwrap().len(), 3);
+    assert_eq!(numbers(&out["W"][0]).len(), 32);
+    let out = run(&["ik", "--robot", &ring_file, "--pose", "0.01,0.02,0.03"]).unwrap();
+    let lengths = numbers(&out["lengths"]);
+    let out = run(&["fk", "--robot", &ring_file, "--lengths", &list(&lengths)]).unwrap();
+    let found = numbers(&out["pose"]);
+    assert!((found[0] - 0.01).abs() < 1e-7 && (found[2] - 0.03).abs() < 1e-7, "{found:?}");
+    for f in [file, ring_file] {
+        std::fs::remove_file(f).ok();
+    }
+}

@@ -295,3 +295,79 @@ fn binary_exit_codes() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--grid"));
 }
+
+#[test]
+fn a_32_cable_robot_gets_the_map_of_the_fixed_size_analyzer() {
+    use cdpr_kinematics::workspace::{
+        Criteria, MetricSelection, OrientationSet, PoseGrid, PositionGrid, WorkspaceAnalyzer,
+    };
+    // The 32-cable robot of cli_kinematics: cables on a cylinder of radius 3 m.
+    let mut model = cdpr_model::presets::hrpcable();
+    model.name = "cylinder32".into();
+    model.cables = (0..32)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 32.0;
+            let (top, z) = if k % 2 == 0 { (3.0, 0.2) } else { (0.0, -0.2) };
+            let twist = if (k / 2) % 2 == 0 { 0.3 } else { -0.3 };
+            Cable::new(
+                Vector3::new(3.0 * a.cos(), 3.0 * a.sin(), top),
+                Vector3::new(0.3 * (a + twist).cos(), 0.3 * (a + twist).sin(), z),
+                10.0,
+                3000.0,
+            )
+        })
+        .collect();
+    let path = temp("cylinder32.toml");
+    cdpr_model::io::save(&model, &path).unwrap();
+    let file = path.to_str().unwrap();
+    let bounds = "-2.5,2.5,-2.5,2.5,0.1,2.9";
+    for (criterion, criteria) in [
+        ("wrench-feasible", Criteria::static_equilibrium()),
+        ("wrench-closure", Criteria::wrench_closure()),
+    ] {
+        let v = run(&[
+            "--robot",
+            file,
+            "--grid",
+            "5,5,4",
+            "--bounds",
+            bounds,
+            "--criterion",
+            criterion,
+        ])
+        .unwrap();
+        // The same grid through the fixed-size instantiation, Robot<6, 32>.
+        let analyzer = WorkspaceAnalyzer::new(
+            Robot::<6, 32>::new(model.clone()).unwrap(),
+            criteria,
+            MetricSelection::default(),
+        )
+        .unwrap();
+        let grid = PoseGrid::new(
+            PositionGrid::new([5, 5, 4], [-2.5, 2.5, -2.5, 2.5, 0.1, 2.9]).unwrap(),
+            OrientationSet::identity(),
+        );
+        let map = analyzer.evaluate_grid(&grid, None).unwrap();
+        assert_eq!(v["points"], 100);
+        assert_eq!(v["inside"].as_u64().unwrap() as usize, map.inside_count, "{criterion}");
+        // The middle of the frame is inside.
+        let centre = (0..100)
+            .find(|&k| (grid.positions.position(k) - Vector3::new(0.0, 0.0, 1.15)).norm() < 1e-9)
+            .unwrap();
+        assert!(map.inside[centre], "{criterion}");
+        // Beyond the drawing points every cable pulls towards -x: nothing is inside.
+        let v = run(&[
+            "--robot",
+            file,
+            "--grid",
+            "2,2,2",
+            "--bounds",
+            "3.5,4.5,-0.5,0.5,1,2",
+            "--criterion",
+            criterion,
+        ])
+        .unwrap();
+        assert_eq!(v["inside"], 0, "{criterion}");
+    }
+    std::fs::remove_file(path).ok();
+}

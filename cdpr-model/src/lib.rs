@@ -30,9 +30,27 @@
 //! # }
 //! ```
 //!
-//! Robots whose sizes are only known when a file is read go through [`with_robot!`],
-//! which matches the model's `(n, m)` against the supported sizes and runs the same
-//! generic code on the fixed-size robot.
+//! Robots whose sizes are only known when a file is read take the dynamic path,
+//! [`with_dyn_robot!`], which dispatches on n alone (3 or 6) and accepts any m:
+//!
+//! ```
+//! use cdpr_model::{presets, with_dyn_robot};
+//!
+//! # fn main() -> Result<(), cdpr_model::ModelError> {
+//! let mut model = presets::hrpcable();
+//! model.cables.extend_from_within(..); // 16 cables
+//! let rank = with_dyn_robot!(model, robot => {
+//!     let w = robot.wrench_matrix(&nalgebra::SVector::zeros()); // 6 x 16, on the heap
+//!     w.rank(1e-9)
+//! })?;
+//! assert_eq!(rank, 6);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! Code that must stay allocation-free (controllers, the simulator) is compiled for a list
+//! of fixed sizes instead: see [`dispatch`] ([`FixedSizes`], [`fixed_sizes!`],
+//! [`StandardSizes`]).
 //!
 //! Features: `std` (default) adds the file formats ([`io`]) and the presets; `serde`
 //! derives the native file schema. Without `std` the geometry and dynamics build for
@@ -44,6 +62,7 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod dispatch;
 pub mod error;
 pub mod model;
 pub mod pattern;
@@ -57,6 +76,7 @@ pub mod io;
 #[cfg(feature = "std")]
 pub mod presets;
 
+pub use dispatch::{FixedSizeVisitor, FixedSizes, StandardSizes, Visit};
 pub use error::{ErrorKind, ModelError, Result};
 pub use model::{
     Cable, CableProperties, Platform, PlatformShape, Pulley, RobotModel, STANDARD_GRAVITY, Winch,
@@ -75,62 +95,6 @@ pub struct ReadmeDoctests;
 
 #[doc(hidden)]
 pub mod __private {
-    pub use alloc::format;
-}
-
-/// The `(n, m)` pairs that [`with_robot!`] dispatches to.
-#[rustfmt::skip]
-pub const SUPPORTED_SIZES: &[(usize, usize)] = &[
-    (3, 3), (3, 4), (3, 5), (3, 6), (3, 7), (3, 8),
-    (6, 6), (6, 7), (6, 8), (6, 9), (6, 10), (6, 12),
-];
-
-/// Runs generic code on a [`RobotModel`] whose sizes are only known at run time.
-///
-/// `with_robot!(model, robot => expr)` builds `Robot::<N, M>` for the model's `(n, m)`
-/// (one of [`SUPPORTED_SIZES`]) and evaluates `expr` with `robot` bound to it. It
-/// evaluates to `Result<T, ModelError>` where `expr: T`.
-///
-/// ```
-/// use cdpr_model::{presets, with_robot};
-/// let lengths = with_robot!(presets::hrpcable(), robot => {
-///     let x = nalgebra::SVector::zeros();
-///     robot.lengths(&x).iter().copied().collect::<Vec<f64>>()
-/// }).unwrap();
-/// assert_eq!(lengths.len(), 8);
-/// ```
-#[macro_export]
-macro_rules! with_robot {
-    ($model:expr, $robot:ident => $body:expr) => {{
-        let model: $crate::RobotModel = $model;
-        match (model.dof(), model.cable_count()) {
-            (3, 3) => $crate::with_robot!(@arm model, 3, 3, $robot, $body),
-            (3, 4) => $crate::with_robot!(@arm model, 3, 4, $robot, $body),
-            (3, 5) => $crate::with_robot!(@arm model, 3, 5, $robot, $body),
-            (3, 6) => $crate::with_robot!(@arm model, 3, 6, $robot, $body),
-            (3, 7) => $crate::with_robot!(@arm model, 3, 7, $robot, $body),
-            (3, 8) => $crate::with_robot!(@arm model, 3, 8, $robot, $body),
-            (6, 6) => $crate::with_robot!(@arm model, 6, 6, $robot, $body),
-            (6, 7) => $crate::with_robot!(@arm model, 6, 7, $robot, $body),
-            (6, 8) => $crate::with_robot!(@arm model, 6, 8, $robot, $body),
-            (6, 9) => $crate::with_robot!(@arm model, 6, 9, $robot, $body),
-            (6, 10) => $crate::with_robot!(@arm model, 6, 10, $robot, $body),
-            (6, 12) => $crate::with_robot!(@arm model, 6, 12, $robot, $body),
-            (n, m) => ::core::result::Result::Err(
-                $crate::ModelError::new($crate::ErrorKind::Unsupported)
-                    .with_field("cables")
-                    .with_value(m as f64)
-                    .with_detail($crate::__private::format!(
-                        "no fixed-size robot for n = {n}, m = {m}; supported: {:?}",
-                        $crate::SUPPORTED_SIZES
-                    )),
-            ),
-        }
-    }};
-    (@arm $model:ident, $n:literal, $m:literal, $robot:ident, $body:expr) => {
-        match $crate::Robot::<$n, $m>::new($model) {
-            ::core::result::Result::Ok($robot) => ::core::result::Result::Ok($body),
-            ::core::result::Result::Err(e) => ::core::result::Result::Err(e),
-        }
-    };
+    pub use alloc::string::String;
+    pub use alloc::vec::Vec;
 }

@@ -6,7 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use cdpr_model::{ErrorKind, MotionPattern, RobotModel, io, presets, with_robot};
+use cdpr_model::{ErrorKind, MotionPattern, RobotModel, io, presets, with_dyn_robot};
 use common::{assert_same_robot, corpus};
 use nalgebra::{SVector, Vector3};
 
@@ -24,7 +24,7 @@ fn files_with_extension(dir: &Path, ext: &str) -> Vec<PathBuf> {
 /// W at the reference pose of the model: finite, and of full rank when the robot is
 /// fully constrained.
 fn wrench_matrix_rank(model: RobotModel) -> usize {
-    with_robot!(model, robot => {
+    with_dyn_robot!(model, robot => {
         let x = SVector::zeros();
         let w = robot.wrench_matrix(&x);
         assert!(w.iter().all(|v| v.is_finite()));

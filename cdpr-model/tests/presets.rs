@@ -56,7 +56,7 @@ fn every_preset_builds_its_robot() {
     for name in presets::NAMES {
         let model = presets::by_name(name).unwrap();
         assert_eq!(presets::by_name(&name.to_uppercase()).unwrap(), model);
-        let rank = cdpr_model::with_robot!(model, robot => robot.wrench_matrix(&SVector::zeros()).rank(1e-9)).unwrap();
+        let rank = cdpr_model::with_dyn_robot!(model, robot => robot.wrench_matrix(&SVector::zeros()).rank(1e-9)).unwrap();
         assert!(rank >= 3, "{name}");
     }
     assert_eq!(presets::ipanema1().motion_pattern, MotionPattern::Spatial);

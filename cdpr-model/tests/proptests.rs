@@ -7,7 +7,7 @@ mod common;
 use cdpr_model::pose::rotation_from_euler_xyz;
 use cdpr_model::{
     Cable, CableProperties, ErrorKind, MotionPattern, Platform, PlatformShape, Pulley, RobotModel,
-    Winch, io, with_robot,
+    Winch, io, with_dyn_robot,
 };
 use common::Rng;
 use nalgebra::{Matrix3, Vector3};
@@ -242,13 +242,12 @@ proptest! {
         model.cables[1].anchor = anchor;
         model.cables[0].attachment = attachment;
         prop_assert!(model.validate().is_ok());
-        // The robot builds and W is finite away from the shared points.
-        if let Ok(finite) = with_robot!(model, robot => {
+        // The robot builds (whatever its size) and W is finite away from the shared points.
+        let finite = with_dyn_robot!(model, robot => {
             let x = nalgebra::SVector::from_fn(|i, _| if i == 2 { 0.01 } else { 0.0 });
             robot.wrench_matrix(&x).iter().all(|v| v.is_finite())
-        }) {
-            prop_assert!(finite);
-        }
+        });
+        prop_assert!(finite.unwrap());
     }
 }
 

@@ -12,16 +12,20 @@
 //! Bad input is an `Err` with a message (exit code 2); an answer such as "infeasible" or
 //! "not converged" is not.
 //!
+//! Every command runs on the model's [`DynRobot`] (through
+//! [`with_dyn_robot!`](cdpr_model::with_dyn_robot), one instantiation per n), so any
+//! cable count a model file can hold works, m = n included.
+//!
 //! Wire into `main.rs` as `Ik(IkArgs)`, `WrenchMatrix(WrenchMatrixArgs)`, `Fk(FkArgs)`,
 //! `Td(TdArgs)` subcommands calling [`run_ik`], [`run_wrench_matrix`], [`run_fk`],
 //! [`run_td`].
 
 use cdpr_kinematics::{
-    ForwardKinematics, KinematicModel, TdMethod, TensionDistribution, cable_geometry,
+    DynTensionDistribution, ForwardKinematics, KinematicModel, TdMethod, cable_geometry,
 };
-use cdpr_model::{MotionPattern, Robot, RobotModel, with_robot};
+use cdpr_model::{DynRobot, MotionPattern, RobotModel, with_dyn_robot};
 use clap::{Args, ValueEnum};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{DVector, Dim, Matrix, SVector, Storage, Vector};
 use serde_json::{Value, json};
 
 use super::{CmdResult, to_json};
@@ -186,8 +190,17 @@ fn parse_vector<const K: usize>(
     Ok(SVector::from_column_slice(&v))
 }
 
-fn parse_pose<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+/// One value per cable, `count` of them.
+fn parse_cables(text: &str, field: &str, what: &str, count: usize) -> Result<DVector<f64>, String> {
+    let v = parse_list(text, field)?;
+    if v.len() != count {
+        return Err(format!("--{field}: expected {count} values ({what}), got {}", v.len()));
+    }
+    Ok(DVector::from_vec(v))
+}
+
+fn parse_pose<const N: usize>(
+    robot: &DynRobot<N>,
     text: &str,
     field: &str,
 ) -> Result<SVector<f64, N>, String> {
@@ -198,24 +211,27 @@ fn load(spec: &str) -> Result<RobotModel, String> {
     cdpr_model::io::load_spec(spec).map_err(|e| e.to_string())
 }
 
-fn matrix_rows<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Value {
-    Value::Array((0..R).map(|r| json!((0..C).map(|c| m[(r, c)]).collect::<Vec<_>>())).collect())
+fn matrix_rows<R: Dim, C: Dim, S: Storage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Value {
+    let (rows, cols) = m.shape();
+    Value::Array(
+        (0..rows).map(|r| json!((0..cols).map(|c| m[(r, c)]).collect::<Vec<_>>())).collect(),
+    )
 }
 
-fn vector<const K: usize>(v: &SVector<f64, K>) -> Value {
+fn vector<D: Dim, S: Storage<f64, D>>(v: &Vector<f64, D, S>) -> Value {
     json!(v.iter().copied().collect::<Vec<_>>())
 }
 
 /// Runs `cdpr ik`.
 pub fn run_ik(args: &IkArgs) -> CmdResult {
     let model = KinematicModel::from(args.model);
-    let value = with_robot!(load(&args.robot)?, robot => ik_json(&robot, &args.pose, model))
+    let value = with_dyn_robot!(load(&args.robot)?, robot => ik_json(&robot, &args.pose, model))
         .map_err(|e| e.to_string())??;
     to_json(&value)
 }
 
-fn ik_json<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+fn ik_json<const N: usize>(
+    robot: &DynRobot<N>,
     pose: &str,
     model: KinematicModel,
 ) -> Result<Value, String> {
@@ -227,13 +243,14 @@ fn ik_json<const N: usize, const M: usize>(
 /// Runs `cdpr wrench-matrix`.
 pub fn run_wrench_matrix(args: &WrenchMatrixArgs) -> CmdResult {
     let model = KinematicModel::from(args.model);
-    let value = with_robot!(load(&args.robot)?, robot => wrench_json(&robot, &args.pose, model))
-        .map_err(|e| e.to_string())??;
+    let value =
+        with_dyn_robot!(load(&args.robot)?, robot => wrench_json(&robot, &args.pose, model))
+            .map_err(|e| e.to_string())??;
     to_json(&value)
 }
 
-fn wrench_json<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+fn wrench_json<const N: usize>(
+    robot: &DynRobot<N>,
     pose: &str,
     model: KinematicModel,
 ) -> Result<Value, String> {
@@ -245,16 +262,16 @@ fn wrench_json<const N: usize, const M: usize>(
 /// Runs `cdpr fk`.
 pub fn run_fk(args: &FkArgs) -> CmdResult {
     let model = KinematicModel::from(args.model);
-    let value = with_robot!(load(&args.robot)?, robot => fk_json(&robot, args, model))
+    let value = with_dyn_robot!(load(&args.robot)?, robot => fk_json(&robot, args, model))
         .map_err(|e| e.to_string())??;
     to_json(&value)
 }
 
 /// Default FK starts: the centroid of the drawing points (zero rotation), then 1 m below
 /// and above; below first when the drawing points are all at one height (suspended robots).
-fn default_guesses<const N: usize, const M: usize>(robot: &Robot<N, M>) -> [SVector<f64, N>; 3] {
+fn default_guesses<const N: usize>(robot: &DynRobot<N>) -> [SVector<f64, N>; 3] {
     let anchors = robot.anchors();
-    let centroid = anchors.iter().sum::<nalgebra::Vector3<f64>>() / M as f64;
+    let centroid = anchors.iter().sum::<nalgebra::Vector3<f64>>() / robot.cable_count() as f64;
     let (zmin, zmax) = anchors
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.z), b.max(p.z)));
@@ -280,12 +297,12 @@ fn default_guesses<const N: usize, const M: usize>(robot: &Robot<N, M>) -> [SVec
     }
 }
 
-fn fk_json<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
+fn fk_json<const N: usize>(
+    robot: &DynRobot<N>,
     args: &FkArgs,
     model: KinematicModel,
 ) -> Result<Value, String> {
-    let lengths = parse_vector::<M>(&args.lengths, "lengths", "one per cable")?;
+    let lengths = parse_cables(&args.lengths, "lengths", "one per cable", robot.cable_count())?;
     let fk = ForwardKinematics::new(model);
     let sol = match &args.guess {
         Some(g) => {
@@ -328,15 +345,12 @@ fn fk_json<const N: usize, const M: usize>(
 
 /// Runs `cdpr td`.
 pub fn run_td(args: &TdArgs) -> CmdResult {
-    let value = with_robot!(load(&args.robot)?, robot => td_json(&robot, args))
+    let value = with_dyn_robot!(load(&args.robot)?, robot => td_json(&robot, args))
         .map_err(|e| e.to_string())??;
     to_json(&value)
 }
 
-fn td_json<const N: usize, const M: usize>(
-    robot: &Robot<N, M>,
-    args: &TdArgs,
-) -> Result<Value, String> {
+fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> Result<Value, String> {
     let x = parse_pose(robot, &args.pose, "pose")?;
     for (v, f) in [(args.tension_min, "tension-min"), (args.tension_max, "tension-max")] {
         if !v.is_finite() || v < 0.0 {
@@ -368,10 +382,12 @@ fn td_json<const N: usize, const M: usize>(
     let wm = cable_geometry(robot, args.model.into(), &x)
         .map_err(|e| e.to_string())?
         .wrench_matrix(robot);
-    let mut td = TensionDistribution::<N, M>::new(args.method.into()).map_err(|e| e.to_string())?;
-    let r = td
-        .distribute(&w, &wm, &SVector::repeat(args.tension_min), &SVector::repeat(args.tension_max))
+    let mut td = DynTensionDistribution::<N>::for_robot(args.method.into(), robot)
         .map_err(|e| e.to_string())?;
+    let m = robot.cable_count();
+    let (lo, hi) =
+        (DVector::from_element(m, args.tension_min), DVector::from_element(m, args.tension_max));
+    let r = td.distribute(&w, &wm, &lo, &hi).map_err(|e| e.to_string())?;
     Ok(json!({
         "tensions": vector(&r.tensions),
         "feasible": r.feasible,

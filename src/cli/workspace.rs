@@ -22,17 +22,18 @@
 //! default to the model's. `--csv` writes one row per position with the criterion and
 //! the metrics; `--svg` a cross-section through the middle of the grid (coloured by the
 //! capacity margin for `wrench-feasible`). Progress goes to stderr when it is a terminal.
-//! Bad input is an error (exit code 2); an empty workspace is an answer.
+//! Bad input is an error (exit code 2); an empty workspace is an answer. The map is
+//! computed on the model's [`DynRobot`], so any cable count works.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Mutex;
 
 use cdpr_kinematics::workspace::{
-    Criteria, InterferenceOptions, Metric, MetricSelection, OrientationSet, PoseGrid, PositionGrid,
-    Progress, SectionPlot, WorkspaceAnalyzer, write_csv, write_svg,
+    Criteria, DynWorkspaceAnalyzer, InterferenceOptions, Metric, MetricSelection, OrientationSet,
+    PoseGrid, PositionGrid, Progress, SectionPlot, write_csv, write_svg,
 };
-use cdpr_model::{MotionPattern, Robot, with_robot};
+use cdpr_model::{DynRobot, MotionPattern, with_dyn_robot};
 use clap::{Args, ValueEnum};
 use nalgebra::Vector3;
 
@@ -150,11 +151,11 @@ pub fn run(args: &WorkspaceArgs) -> Result<String, String> {
     let angles = orientation(model.motion_pattern, args.orientation.as_deref())?;
     let positions = PositionGrid::new(grid, bounds).map_err(|e| format!("--grid/--bounds: {e}"))?;
     let grid = PoseGrid::new(positions, OrientationSet::single(angles));
-    with_robot!(model, robot => evaluate(robot, args, &grid)).map_err(|e| e.to_string())?
+    with_dyn_robot!(model, robot => evaluate(robot, args, &grid)).map_err(|e| e.to_string())?
 }
 
-fn evaluate<const N: usize, const M: usize>(
-    robot: Robot<N, M>,
+fn evaluate<const N: usize>(
+    robot: DynRobot<N>,
     args: &WorkspaceArgs,
     grid: &PoseGrid,
 ) -> Result<String, String> {
@@ -183,7 +184,8 @@ fn evaluate<const N: usize, const M: usize>(
             None,
         ),
     };
-    let analyzer = WorkspaceAnalyzer::new(robot, criteria, metrics).map_err(|e| e.to_string())?;
+    let analyzer =
+        DynWorkspaceAnalyzer::new(robot, criteria, metrics).map_err(|e| e.to_string())?;
     let terminal = std::io::stderr().is_terminal();
     let last = Mutex::new(0usize);
     let report = |p: Progress| {

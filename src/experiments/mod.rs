@@ -8,7 +8,7 @@ pub mod report;
 use std::path::{Path as FsPath, PathBuf};
 
 use cdpr_hw::RunSummary;
-use cdpr_model::{MotionPattern, Robot, RobotModel};
+use cdpr_model::{FixedSizeVisitor, FixedSizes, MotionPattern, Robot, RobotModel, StandardSizes};
 use cdpr_sim::experiments::{ControllerKind, RunOptions, RunReport, run_fixed};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -243,10 +243,9 @@ pub fn run_experiments(
                 );
             }
             let pattern = model.motion_pattern;
-            let (report, figs, trace) = cdpr_model::with_robot!(model.clone(), robot => {
-                run_and_plot(&robot, scenario, controller, options, &dir, pattern)
-            })
-            .map_err(|e| e.to_string())??;
+            let run = RunAndPlot { scenario, controller, options, dir: &dir, pattern };
+            let (report, figs, trace) =
+                StandardSizes::dispatch(model.clone(), run).map_err(|e| e.to_string())??;
             reports.push(report);
             figures_written.extend(figs);
             path_traces.push((controller, trace));
@@ -267,6 +266,28 @@ pub fn run_experiments(
 
 /// The desired and actual path of a run in the x-z plane (m).
 type PathTrace = (Vec<(f64, f64)>, Vec<(f64, f64)>);
+
+/// One run on the fixed-size robot: the one place the simulator is instantiated, once
+/// per size of [`StandardSizes`].
+struct RunAndPlot<'a> {
+    scenario: &'a Scenario,
+    controller: ControllerKind,
+    options: &'a RunOptions,
+    dir: &'a FsPath,
+    pattern: MotionPattern,
+}
+
+impl FixedSizeVisitor for RunAndPlot<'_> {
+    type Output = Result<(RunReport, Vec<PathBuf>, PathTrace), String>;
+
+    fn task(&self) -> &str {
+        "the simulation"
+    }
+
+    fn visit<const N: usize, const M: usize>(self, robot: Robot<N, M>) -> Self::Output {
+        run_and_plot(&robot, self.scenario, self.controller, self.options, self.dir, self.pattern)
+    }
+}
 
 fn run_and_plot<const N: usize, const M: usize>(
     robot: &Robot<N, M>,
@@ -347,9 +368,9 @@ fn feasible_side_view(
             (a, b)
         })
         .collect();
-    let evaluated = cdpr_model::with_robot!(model, robot => {
-        use cdpr_kinematics::workspace::{Criteria, MetricSelection, WorkspaceAnalyzer, pose_vector};
-        let analyzer = WorkspaceAnalyzer::new(robot, Criteria::static_equilibrium(), MetricSelection::default());
+    let evaluated = cdpr_model::with_dyn_robot!(model, robot => {
+        use cdpr_kinematics::workspace::{Criteria, DynWorkspaceAnalyzer, MetricSelection, pose_vector};
+        let analyzer = DynWorkspaceAnalyzer::new(robot, Criteria::static_equilibrium(), MetricSelection::default());
         let angles = Vector3::zeros();
         let poses: Result<Vec<_>, _> = cells
             .iter()
