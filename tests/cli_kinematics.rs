@@ -474,3 +474,69 @@ fn a_32_cable_robot_through_every_command() {
         std::fs::remove_file(f).ok();
     }
 }
+
+#[test]
+fn as_many_cables_as_degrees_of_freedom() {
+    // The octahedral suspended robot (m = n = 6): three anchor points 3 m up, each with two
+    // cables to the two nearest of three platform points.
+    let at = |r: f64, deg: f64, z: f64| {
+        let a = f64::to_radians(deg);
+        nalgebra::Vector3::new(r * a.cos(), r * a.sin(), z)
+    };
+    let mut model = presets::hrpcable();
+    model.name = "octahedron".into();
+    model.platform.shape = None;
+    model.cables = (0..6)
+        .map(|i| {
+            let side = if i % 2 == 0 { -60.0 } else { 60.0 };
+            cdpr_model::Cable::new(
+                at(1.5, 120.0 * (i / 2) as f64, 3.0),
+                at(0.3, 120.0 * (i / 2) as f64 + side, 0.0),
+                1.0,
+                1000.0,
+            )
+        })
+        .collect();
+    let file = model_file(&model);
+    let pose = "0.05,-0.03,1.5,0.02,-0.01,0.03";
+    let out = run(&["ik", "--robot", &file, "--pose", pose]).unwrap();
+    let lengths = numbers(&out["lengths"]);
+    let out = run(&["fk", "--robot", &file, "--lengths", &list(&lengths)]).unwrap();
+    let found = numbers(&out["pose"]);
+    let expected = [0.05, -0.03, 1.5, 0.02, -0.01, 0.03];
+    assert!((0..6).all(|k| (found[k] - expected[k]).abs() < 1e-7), "{found:?}");
+    let td = |method: &str, max: &str| {
+        run(&[
+            "td",
+            "--robot",
+            &file,
+            "--pose",
+            pose,
+            "--method",
+            method,
+            "--tension-min",
+            "1",
+            "--tension-max",
+            max,
+        ])
+    };
+    // One solution, whatever the method: W tau = -w has a unique one.
+    let qp = td("qp", "1000").unwrap();
+    assert_eq!(qp["feasible"], Value::Bool(true));
+    assert!(qp["residual"].as_f64().unwrap() < 1e-9);
+    let tau = numbers(&qp["tensions"]);
+    for method in ["closed-form", "improved-closed-form", "puncture"] {
+        let out = td(method, "1000").unwrap();
+        assert_eq!(out["feasible"], Value::Bool(true), "{method}");
+        let t = numbers(&out["tensions"]);
+        assert!((0..6).all(|i| (t[i] - tau[i]).abs() < 1e-9 * 1000.0), "{method}: {t:?}");
+    }
+    // Limits the solution leaves: an answer (infeasible), not an error.
+    let max = tau.iter().copied().fold(0.0, f64::max) - 1.0;
+    let out = td("qp", &format!("{max}")).unwrap();
+    assert_eq!(out["feasible"], Value::Bool(false));
+    assert!(numbers(&out["tensions"]).iter().all(|t| (1.0..=max).contains(t)));
+    let err = td("barycentric", "1000").unwrap_err();
+    assert!(err.contains("barycentric") && err.contains("n = 6, m = 6"), "{err}");
+    std::fs::remove_file(file).ok();
+}

@@ -34,7 +34,10 @@
 //!   and `D` to the identity, so the QP answer equals the closed form whenever that lies
 //!   within the limits. An empty feasible set comes with a Farkas certificate
 //!   ([`TdResult::certificate`]), and the tensions are then the ones within the limits
-//!   that come closest to equilibrium (`min |W tau + w|^2`, a box QP).
+//!   that come closest to equilibrium (`min |W tau + w|^2`, a box QP). With as many
+//!   cables as degrees of freedom (m = n) the equalities alone fix the tensions: the
+//!   square system `W tau = -w` is solved and the limits are checked (infeasible, with a
+//!   certificate, when the solution leaves them).
 //! * **Puncture method** (the real-time method of the University of Duisburg-Essen: K.
 //!   Mueller, C. Reichert, T. Bruckmann, "Analysis of a real-time capable cable force
 //!   computation method", Cable-Driven Parallel Robots, Mechanisms and Machine Science
@@ -490,6 +493,9 @@ where
         };
         check_len("reference", reference.len(), m.value())?;
         check_finite("reference", reference.iter())?;
+        if m.value() == N {
+            return self.square(w, wm, lo, hi, &weights, &reference);
+        }
         let h = OMatrix::<f64, M, M>::from_diagonal(&weights);
         let d = -weights.component_mul(&reference);
         let b = -w;
@@ -532,6 +538,54 @@ where
                     iterations,
                 })
             }
+        }
+    }
+
+    /// The QP method when m = n: the equalities `W tau = -w` alone fix the tensions, so
+    /// the square system is solved and the limits are checked. Outside them, the cable
+    /// `i` that leaves them most proves infeasibility: `y` with `W^T y = e_i` (or `-e_i`
+    /// below the minimum) has `y^T (-w) = tau_i`, beyond the largest `y^T W tau` in the
+    /// limits, and the tensions are those of the box fallback.
+    fn square(
+        &mut self,
+        w: &SVector<f64, N>,
+        wm: &WrenchMatrix<N, M>,
+        lo: &CableVector<M>,
+        hi: &CableVector<M>,
+        weights: &CableVector<M>,
+        reference: &CableVector<M>,
+    ) -> Result<Raw<N, M>> {
+        let qr = match factor_transpose(wm, lo, hi) {
+            Ok(qr) => qr,
+            Err(singular) => return Ok(singular),
+        };
+        let tensions = -qr.solve_min_norm_transposed(w);
+        let mut worst: Option<(usize, f64, f64)> = None;
+        for i in 0..tensions.len() {
+            let (amount, sign) = if tensions[i] < lo[i] {
+                (lo[i] - tensions[i], -1.0)
+            } else {
+                (tensions[i] - hi[i], 1.0)
+            };
+            if worst.is_none_or(|(_, a, _)| amount > a) {
+                worst = Some((i, amount, sign));
+            }
+        }
+        let tol = self.settings.limit_tolerance * (1.0 + hi.amax());
+        match worst {
+            Some((i, amount, sign)) if amount > tol => {
+                let mut e = CableVector::<M>::zeros_generic(self.cables, U1);
+                e[i] = sign;
+                let certificate = qr.solve_least_squares(&e);
+                let closest = self.closest_in_limits(w, wm, lo, hi, weights, reference)?;
+                Ok(Raw {
+                    tensions: closest,
+                    status: Some(TdStatus::Infeasible),
+                    certificate: Some(certificate),
+                    iterations: 1,
+                })
+            }
+            _ => Ok(Raw::new(tensions, 1)),
         }
     }
 

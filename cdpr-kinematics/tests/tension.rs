@@ -570,3 +570,73 @@ fn bad_input_is_an_error() {
         assert!(!r.feasible);
     }
 }
+
+/// m = n: every method but the barycentric one gives the solution of the square system
+/// `W tau = -w` (here from nalgebra's LU, another factorisation), with a fixed and with a
+/// run-time cable count alike; the QP says infeasible with a valid certificate when the
+/// solution leaves the limits; the barycentric method is refused naming the size.
+fn check_square<const N: usize>(model: cdpr_model::RobotModel, x: SVector<f64, N>) {
+    use cdpr_kinematics::DynTensionDistribution;
+    use cdpr_model::DynRobot;
+    use nalgebra::{DMatrix, DVector, Dyn};
+
+    let robot = Robot::<N, N>::new(model.clone()).unwrap();
+    let dynamic = DynRobot::<N>::new(model).unwrap();
+    let wm = wrench_matrix(&robot, KinematicModel::Point, &x).unwrap();
+    let wd = wrench_matrix(&dynamic, KinematicModel::Point, &x).unwrap();
+    assert_eq!(wm.as_slice(), wd.as_slice());
+    let w = robot.gravity_wrench(&x);
+    let truth = DMatrix::from_column_slice(N, N, wm.as_slice())
+        .lu()
+        .solve(&DVector::from_column_slice((-w).as_slice()))
+        .unwrap();
+    assert!(truth.iter().all(|t| (2.0..=900.0).contains(t)), "a pose well inside: {truth}");
+    let (lo, hi) = (robot.tension_min(), robot.tension_max());
+    let (lo_d, hi_d) = (dynamic.tension_min(), dynamic.tension_max());
+    for method in TdMethod::ALL {
+        if method == TdMethod::Barycentric {
+            let err = TensionDistribution::<N, N>::new(method).unwrap_err();
+            assert!(matches!(err, KinematicsError::Unsupported { n, m, .. } if n == N && m == N));
+            assert!(err.to_string().contains(&format!("n = {N}, m = {N}")), "{err}");
+            assert!(DynTensionDistribution::<N>::new_generic(method, Dyn(N)).is_err());
+            continue;
+        }
+        let mut td = TensionDistribution::<N, N>::new(method).unwrap();
+        let r = td.distribute(&w, &wm, lo, hi).unwrap();
+        assert!(r.feasible && r.status == TdStatus::Feasible, "{method}: {:?}", r.status);
+        for i in 0..N {
+            assert!((r.tensions[i] - truth[i]).abs() <= 1e-9 * truth.amax(), "{method} cable {i}");
+        }
+        let mut tdd = DynTensionDistribution::<N>::for_robot(method, &dynamic).unwrap();
+        let rd = tdd.distribute(&w, &wd, lo_d, hi_d).unwrap();
+        assert_eq!(rd.tensions.as_slice(), r.tensions.as_slice(), "{method}");
+        assert_eq!((rd.status, rd.residual), (r.status, r.residual), "{method}");
+
+        // Limits that exclude the solution: the most loaded cable may carry 1 N less.
+        let hi_low = SVector::<f64, N>::repeat(truth.max() - 1.0);
+        let r = td.distribute(&w, &wm, lo, &hi_low).unwrap();
+        assert!(!r.feasible, "{method}");
+        assert!(violation(&r.tensions, lo, &hi_low) == 0.0, "{method}: clamped into the limits");
+        if method == TdMethod::Qp {
+            assert_eq!(r.status, TdStatus::Infeasible);
+            // y^T (-w) > max { y^T W tau : lo <= tau <= hi }, evaluated here.
+            let y = r.certificate.expect("a certificate");
+            let c = wm.transpose() * y;
+            let sup: f64 = (0..N).map(|i| (c[i] * lo[i]).max(c[i] * hi_low[i])).sum();
+            assert!(y.dot(&-w) > sup + 1e-9 * (1.0 + sup.abs()), "{} <= {sup}", y.dot(&-w));
+        }
+        let rd = tdd.distribute(&w, &wd, lo_d, &DVector::from_column_slice(hi_low.as_slice()));
+        let rd = rd.unwrap();
+        assert_eq!(rd.tensions.as_slice(), r.tensions.as_slice(), "{method}");
+        assert_eq!(rd.certificate, r.certificate, "{method}");
+    }
+}
+
+#[test]
+fn square_robots_get_the_solution_of_the_square_system() {
+    check_square::<6>(
+        common::octahedron6(),
+        SVector::<f64, 6>::new(0.05, -0.03, 1.5, 0.02, -0.01, 0.03),
+    );
+    check_square::<3>(common::tripod3(), SVector::<f64, 3>::new(0.1, -0.05, 1.0));
+}

@@ -168,3 +168,61 @@ pub fn wirex_hrpcables() -> Option<RobotModel> {
     let path = std::path::Path::new(&dir).join("wirex/HRPCables.wcrfx");
     Some(cdpr_model::io::load(&path).expect("HRPCables.wcrfx loads"))
 }
+
+/// A robot with as many cables as degrees of freedom (m = n = 6): the octahedral
+/// suspended robot of NIST's RoboCrane. Three anchor points 3 m up (radius 1.5 m, at 0,
+/// 120 and 240 degrees), each drawing two cables to the two nearest of three platform
+/// points (radius 0.3 m, at 60, 180 and 300 degrees); 10 kg, limits [1, 1000] N.
+pub fn octahedron6() -> RobotModel {
+    let at = |r: f64, deg: f64, z: f64| {
+        let a = deg.to_radians();
+        Vector3::new(r * a.cos(), r * a.sin(), z)
+    };
+    let cables = (0..6)
+        .map(|i| {
+            let anchor = at(1.5, 120.0 * (i / 2) as f64, 3.0);
+            let side = if i % 2 == 0 { -60.0 } else { 60.0 };
+            let attachment = at(0.3, 120.0 * (i / 2) as f64 + side, 0.0);
+            Cable::new(anchor, attachment, 1.0, 1000.0)
+        })
+        .collect();
+    RobotModel {
+        name: "octahedron".into(),
+        motion_pattern: MotionPattern::Spatial,
+        cables,
+        winch: Winch::default(),
+        cable_properties: CableProperties::default(),
+        platform: Platform {
+            mass: 10.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::from_diagonal(&Vector3::new(0.2, 0.2, 0.3)),
+            shape: None,
+        },
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+    }
+}
+
+/// A translational robot with m = n = 3: a point mass hanging from three anchors 2 m up
+/// (radius 1 m, at 0, 120 and 240 degrees); 5 kg, limits [1, 1000] N.
+pub fn tripod3() -> RobotModel {
+    let cables = (0..3)
+        .map(|i| {
+            let a = (120.0 * i as f64).to_radians();
+            Cable::new(Vector3::new(a.cos(), a.sin(), 2.0), Vector3::zeros(), 1.0, 1000.0)
+        })
+        .collect();
+    RobotModel {
+        name: "tripod".into(),
+        motion_pattern: MotionPattern::Translational,
+        cables,
+        winch: Winch::default(),
+        cable_properties: CableProperties::default(),
+        platform: Platform {
+            mass: 5.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::from_diagonal(&Vector3::new(0.1, 0.1, 0.1)),
+            shape: None,
+        },
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+    }
+}
