@@ -2,17 +2,15 @@
 //! and the planar and suspended robots through the same code.
 #![cfg(feature = "std")]
 
-mod workspace_support;
-
 use std::sync::Mutex;
 
+use crate::workspace_support::{Lcg, model, null_vector, planar_four_cable, suspended_four_cable};
 use cdpr_kinematics::workspace::{
     Criteria, InterferenceOptions, LengthLimits, MetricSelection, OrientationSet, PoseGrid,
     PositionGrid, Progress, StaticsSolver, WorkspaceAnalyzer, WorkspaceError, pose_vector,
 };
 use cdpr_model::{Cable, MotionPattern, Robot, presets};
 use nalgebra::{DMatrix, SVector, Vector3};
-use workspace_support::{Lcg, model, null_vector, planar_four_cable, suspended_four_cable};
 
 fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
@@ -290,7 +288,7 @@ fn planar_and_suspended_robots_run_through_the_same_grid_code() {
         let f = -suspended.gravity_wrench(&x);
         let wd = DMatrix::from_column_slice(3, 4, w.as_slice());
         let fd = nalgebra::DVector::from_column_slice(f.as_slice());
-        if let Some((l0, l1)) = workspace_support::interval_method(&wd, &fd, 1.0, 100.0)
+        if let Some((l0, l1)) = crate::workspace_support::interval_method(&wd, &fd, 1.0, 100.0)
             && (l1 - l0).abs() > 1e-6
         {
             assert_eq!(map.inside[p], l0 <= l1, "position {x:?}");

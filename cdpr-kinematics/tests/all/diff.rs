@@ -1,14 +1,14 @@
 //! Differential kinematics along a smooth motion: Wdot and cable accelerations against
 //! finite differences of W and of the lengths, for both models.
 
-mod common;
-
+use crate::common::{
+    Rng, hrp_pose, hrpcable_with_pulleys, planar_pose, suspended_pose, suspended8,
+};
 use cdpr_kinematics::{
     KinematicModel, cable_accelerations, cable_kinematics, cable_lengths, wrench_matrix,
     wrench_matrix_rate,
 };
 use cdpr_model::{Robot, presets};
-use common::{Rng, hrp_pose, hrpcable_with_pulleys, planar_pose, suspended_pose, suspended8};
 use nalgebra::SVector;
 
 /// A quadratic motion in pose coordinates, `x(s) = x0 + v s + a s^2 / 2`.

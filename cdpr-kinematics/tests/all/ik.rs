@@ -2,16 +2,14 @@
 //! against an independent geometric construction, the small-pulley limit, W against finite
 //! differences, and the errors.
 
-mod common;
-
+use crate::common::{
+    Rng, hrp_pose, hrpcable_with_pulleys, planar_pose, rotation_xyz, suspended_pose, suspended8,
+};
 use cdpr_kinematics::{
     KinematicModel, KinematicsError, cable_geometry, cable_lengths, cable_velocities,
     length_jacobian, wrench_matrix,
 };
 use cdpr_model::{Pulley, Robot, presets};
-use common::{
-    Rng, hrp_pose, hrpcable_with_pulleys, planar_pose, rotation_xyz, suspended_pose, suspended8,
-};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
 #[test]
@@ -280,7 +278,7 @@ fn invalid_pulley_poses_name_the_cable() {
 
 #[test]
 fn wirex_hrpcables_goes_through_the_same_code() {
-    let Some(model) = common::wirex_hrpcables() else { return };
+    let Some(model) = crate::common::wirex_hrpcables() else { return };
     let robot = Robot::<6, 8>::new(model).unwrap();
     let x = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
     let mut rng = Rng::new(5);

@@ -6,10 +6,8 @@
 //! `d/dt dT/dqdot - dT/dq + dV/dq = Q` are evaluated by numerical differentiation
 //! along the motion that `Robot::forward_dynamics` predicts.
 
-mod common;
-
+use crate::common::Rng;
 use cdpr_model::{Robot, presets};
-use common::Rng;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 type V6 = SVector<f64, 6>;

@@ -2,10 +2,10 @@
 //! differential kinematics, FK (including Levenberg-Marquardt steps), twist estimation,
 //! trajectory sampling and the MPC window, and every tension distribution method.
 //!
-//! One test in its own binary, so that no other test thread allocates meanwhile.
+//! The counter counts the allocations of the measuring thread only, so the other tests
+//! of the binary may run meanwhile.
 
-mod common;
-
+use crate::common::{Rng, hrp_pose, hrpcable_with_pulleys};
 use cdpr_kinematics::trajectory::Path;
 use cdpr_kinematics::{
     ForwardKinematics, KinematicModel, Reference, TdMethod, TensionDistribution, cable_geometry,
@@ -13,7 +13,6 @@ use cdpr_kinematics::{
     wrench_matrix,
 };
 use cdpr_model::{MotionPattern, Robot, presets};
-use common::{Rng, hrp_pose, hrpcable_with_pulleys};
 use nalgebra::SVector;
 
 #[test]

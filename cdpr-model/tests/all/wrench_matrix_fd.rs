@@ -4,11 +4,9 @@
 //! `R(h) = exp(omega^ h) R` (omega in the base frame), converted back to Euler angles, so
 //! the test does not reuse the Euler-rate map it checks.
 
-mod common;
-
+use crate::common::Rng;
 use cdpr_model::pose::{euler_xyz_from_rotation, rotation_from_euler_xyz};
 use cdpr_model::{MotionPattern, Robot, RobotModel, presets};
-use common::Rng;
 use nalgebra::{Rotation3, SVector, Vector3};
 
 const H: f64 = 1e-6;

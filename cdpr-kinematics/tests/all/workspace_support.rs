@@ -1,5 +1,4 @@
 //! Robots and independent reference computations shared by the workspace tests.
-#![allow(dead_code)]
 
 use cdpr_model::{
     Cable, CableProperties, MotionPattern, Platform, PlatformShape, RobotModel, Winch,

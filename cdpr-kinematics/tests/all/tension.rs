@@ -4,15 +4,13 @@
 //! a brute-force vertex enumeration, the puncture point, the HRPCable static check of
 //! DESIGN section 7, and the planar and suspended robots through the same code.
 
-mod common;
-
+use crate::common::{Rng, hrp_pose, planar4_in_code, suspended_pose, suspended8};
 use cdpr_kinematics::{
     KinematicModel, KinematicsError, TdMethod, TdResult, TdSettings, TdStatus, TensionDistribution,
     wrench_matrix,
 };
 use cdpr_model::{Robot, presets};
 use cdpr_qp::{Feasibility, FeasibilityResult};
-use common::{Rng, hrp_pose, planar4_in_code, suspended_pose, suspended8};
 use nalgebra::{SMatrix, SVector};
 
 type W68 = SMatrix<f64, 6, 8>;
@@ -520,7 +518,7 @@ fn planar_and_suspended_robots_go_through_the_same_code() {
         assert!(feasible > 0, "{method} on the suspended fixture");
     }
     // WireX's suspended HRPCables, when the corpus is available.
-    if let Some(model) = common::wirex_hrpcables() {
+    if let Some(model) = crate::common::wirex_hrpcables() {
         let robot = Robot::<6, 8>::new(model).unwrap();
         let x = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
         let mut qp = TensionDistribution::<6, 8>::new(TdMethod::Qp).unwrap();
@@ -635,8 +633,8 @@ fn check_square<const N: usize>(model: cdpr_model::RobotModel, x: SVector<f64, N
 #[test]
 fn square_robots_get_the_solution_of_the_square_system() {
     check_square::<6>(
-        common::octahedron6(),
+        crate::common::octahedron6(),
         SVector::<f64, 6>::new(0.05, -0.03, 1.5, 0.02, -0.01, 0.03),
     );
-    check_square::<3>(common::tripod3(), SVector::<f64, 3>::new(0.1, -0.05, 1.0));
+    check_square::<3>(crate::common::tripod3(), SVector::<f64, 3>::new(0.1, -0.05, 1.0));
 }

@@ -2,15 +2,13 @@
 //! cable-platform, cable-obstacle and platform-obstacle cases with known answers.
 #![cfg(feature = "std")]
 
-mod workspace_support;
-
+use crate::workspace_support::{Lcg, model, with_box};
 use cdpr_kinematics::workspace::{
     Criteria, InterferenceOptions, InterferenceScene, MetricSelection, Obstacle, ObstacleShape,
     WorkspaceAnalyzer, WorkspaceError, segment_distance,
 };
 use cdpr_model::{Cable, MotionPattern, Robot, presets};
 use nalgebra::{Rotation3, SVector, Vector3};
-use workspace_support::{Lcg, model, with_box};
 
 /// The smallest distance between points sampled along both segments. It exceeds the true
 /// distance by at most half a sample spacing on each segment.

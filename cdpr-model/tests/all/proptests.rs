@@ -2,14 +2,12 @@
 //! and breaking any one field is rejected with the right error kind, naming the cable
 //! and field.
 
-mod common;
-
+use crate::common::Rng;
 use cdpr_model::pose::rotation_from_euler_xyz;
 use cdpr_model::{
     Cable, CableProperties, ErrorKind, MotionPattern, Platform, PlatformShape, Pulley, RobotModel,
     Winch, io, with_dyn_robot,
 };
-use common::Rng;
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 

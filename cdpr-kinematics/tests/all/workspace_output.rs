@@ -1,15 +1,13 @@
 //! CSV and SVG output.
 #![cfg(feature = "std")]
 
-mod workspace_support;
-
+use crate::workspace_support::planar_four_cable;
 use cdpr_kinematics::workspace::{
     Criteria, InterferenceOptions, Metric, MetricSelection, OrientationSet, Plane, PoseGrid,
     PositionGrid, SectionPlot, WorkspaceAnalyzer, csv_string, section_svg,
 };
 use cdpr_model::{Robot, presets};
 use nalgebra::Vector3;
-use workspace_support::planar_four_cable;
 
 fn hrpcable_map(
     metrics: MetricSelection,

@@ -1,14 +1,14 @@
 //! Forward kinematics: round trips from random poses with noisy starts (spatial, pulley,
 //! planar, suspended), noisy lengths, motor angles, twist estimation.
 
-mod common;
-
+use crate::common::{
+    Rng, hrp_pose, hrpcable_with_pulleys, planar_pose, suspended_pose, suspended8,
+};
 use cdpr_kinematics::{
     FkStatus, ForwardKinematics, KinematicModel, KinematicsError, WinchCalibration, cable_lengths,
     cable_velocities, estimate_twist,
 };
 use cdpr_model::{Robot, presets};
-use common::{Rng, hrp_pose, hrpcable_with_pulleys, planar_pose, suspended_pose, suspended8};
 use nalgebra::SVector;
 use proptest::prelude::*;
 
@@ -173,7 +173,7 @@ fn bad_input_is_an_error() {
 
 #[test]
 fn wirex_hrpcables_round_trip() {
-    let Some(model) = common::wirex_hrpcables() else { return };
+    let Some(model) = crate::common::wirex_hrpcables() else { return };
     let robot = Robot::<6, 8>::new(model).unwrap();
     let mut rng = Rng::new(12);
     let fk = ForwardKinematics::new(KinematicModel::Point);

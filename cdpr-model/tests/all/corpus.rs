@@ -2,12 +2,10 @@
 //! `../shared/robots`): every file loads, the same robot agrees across formats, and the
 //! presets match their sources. Without the variable each test prints a skip line.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
+use crate::common::{assert_same_robot, corpus};
 use cdpr_model::{ErrorKind, MotionPattern, RobotModel, io, presets, with_dyn_robot};
-use common::{assert_same_robot, corpus};
 use nalgebra::{SVector, Vector3};
 
 fn files_with_extension(dir: &Path, ext: &str) -> Vec<PathBuf> {
@@ -162,7 +160,7 @@ fn ipanema1_agrees_between_wirex_and_caspr_and_the_preset() {
     assert_eq!(preset.winch, wirex.winch);
     let (a, b) = (&preset.cable_properties, &wirex.cable_properties);
     assert_eq!((a.mass_per_metre, a.diameter), (b.mass_per_metre, b.diameter));
-    assert!(common::close(a.axial_stiffness, b.axial_stiffness, 1e-12));
+    assert!(crate::common::close(a.axial_stiffness, b.axial_stiffness, 1e-12));
 }
 
 #[test]

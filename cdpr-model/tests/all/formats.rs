@@ -1,13 +1,11 @@
 //! Model files: the native format, WireX, CASPR and URDF, on the fixtures shipped with
 //! the crate (written for these tests).
 
-mod common;
-
 use std::path::PathBuf;
 
+use crate::common::{assert_same_robot, close, fixture};
 use cdpr_model::io::{self, caspr, urdf, wirex};
 use cdpr_model::{ErrorKind, MotionPattern, Robot, RobotModel, presets};
-use common::{assert_same_robot, close, fixture};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 fn example_path() -> PathBuf {

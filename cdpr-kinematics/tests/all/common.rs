@@ -1,6 +1,5 @@
 //! Shared fixtures of the integration tests: a small random generator, robots built in
 //! code, and an independent rotation.
-#![allow(dead_code)]
 
 use cdpr_model::{
     Cable, CableProperties, MotionPattern, Platform, Pulley, RobotModel, Winch, presets,

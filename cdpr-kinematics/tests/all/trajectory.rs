@@ -2,14 +2,12 @@
 //! the pose (through the angular velocity of the rotation matrices), the DESIGN section 8
 //! paths, fixed-step sampling and the MPC reference window.
 
-mod common;
-
+use crate::common::rotation_xyz;
 use cdpr_kinematics::KinematicsError;
 use cdpr_kinematics::trajectory::{
     Path, PointToPoint, Reference, fixed_step_samples, quintic_blend, reference_window,
 };
 use cdpr_model::MotionPattern;
-use common::rotation_xyz;
 use nalgebra::{Matrix3, SVector, Vector3};
 
 fn pose6(p: [f64; 6]) -> SVector<f64, 6> {

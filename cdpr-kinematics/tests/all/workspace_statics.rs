@@ -2,17 +2,15 @@
 //! independent algorithms.
 #![cfg(feature = "std")]
 
-mod workspace_support;
-
+use crate::workspace_support::{
+    Lcg, axis_point_mass, interval_method, null_vector, planar_four_cable, suspended_four_cable,
+};
 use cdpr_kinematics::workspace::{
     Criteria, MetricSelection, RequiredWrench, StaticsSolver, WorkspaceAnalyzer, capacity_margin,
     condition_number,
 };
 use cdpr_model::{Robot, presets};
 use nalgebra::{DMatrix, DVector, SVector, Vector3};
-use workspace_support::{
-    Lcg, axis_point_mass, interval_method, null_vector, planar_four_cable, suspended_four_cable,
-};
 
 const G: f64 = 9.81;
 

@@ -1,0 +1,12 @@
+//! The integration tests of `cdpr-model`, in one binary (one link instead of one per
+//! file). The allocation counter counts per thread, so the allocation tests share it.
+
+mod alloc;
+mod common;
+mod corpus;
+mod dispatch;
+mod dynamics;
+mod formats;
+mod presets;
+mod proptests;
+mod wrench_matrix_fd;
