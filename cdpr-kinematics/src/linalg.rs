@@ -250,6 +250,37 @@ mod tests {
         assert!((a.transpose() * q2).amax() < 1e-12 && (a.transpose() * q3).amax() < 1e-12);
     }
 
+    /// The reason for `product_to` and `norm_squared`: with nalgebra's own product and
+    /// norm, a `Dyn` instantiation would not give the fixed-size bits.
+    #[test]
+    fn products_and_norms_round_alike_for_fixed_and_dynamic_sizes() {
+        use nalgebra::{DMatrix, DVector, SMatrix};
+        let a = SMatrix::<f64, 6, 8>::from_fn(|i, j| ((i * 8 + j) as f64 * 0.37).sin() / 3.0);
+        let b = SMatrix::<f64, 8, 6>::from_fn(|i, j| ((i * 6 + j) as f64 * 0.71).cos() * 7.0);
+        let ad = DMatrix::from_column_slice(6, 8, a.as_slice());
+        let bd = DMatrix::from_column_slice(8, 6, b.as_slice());
+        let fixed = a * b;
+        let mut dynamic = DMatrix::zeros(6, 6);
+        product_to(&ad, &bd, &mut dynamic);
+        assert_eq!(fixed.as_slice(), dynamic.as_slice());
+        let mut also_fixed = SMatrix::<f64, 6, 6>::zeros();
+        product_to(&a, &b, &mut also_fixed);
+        assert_eq!(fixed, also_fixed);
+        // nalgebra's own product of the dynamic matrices rounds differently here, so the
+        // equality above tests something.
+        assert_ne!(fixed.as_slice(), (&ad * &bd).as_slice(), "nalgebra's Dyn product");
+        for v in [[0.1, 0.7, 1e-3, 3.3], [1.0 / 3.0, 2.0 / 7.0, 5.0 / 11.0, 1.0 / 13.0]] {
+            let (f, d) = (Vector4::from(v), DVector::from_column_slice(&v));
+            assert_eq!(norm_squared(&f).to_bits(), f.norm_squared().to_bits());
+            assert_eq!(norm_squared(&d).to_bits(), f.norm_squared().to_bits());
+            assert_ne!(
+                d.norm_squared().to_bits(),
+                f.norm_squared().to_bits(),
+                "nalgebra's Dyn norm"
+            );
+        }
+    }
+
     #[test]
     fn rank_deficiency_is_detected() {
         let mut a = sample();

@@ -204,7 +204,12 @@ where
         if !self.balances_all(w, wrenches, tension_min, tension_max)? {
             return Ok(None);
         }
-        let range = (tension_max - tension_min).min();
+        // The smallest range, without the vector of ranges (an allocation for `Dyn`).
+        let range = tension_max
+            .iter()
+            .zip(tension_min.iter())
+            .map(|(h, l)| h - l)
+            .fold(f64::INFINITY, f64::min);
         if self.balances_shifted(w, wrenches, tension_min, range, tension_max)? {
             return Ok(Some(range));
         }

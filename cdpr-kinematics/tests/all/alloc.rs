@@ -84,3 +84,71 @@ fn the_fixed_size_path_does_not_allocate() {
     });
     assert!(control.count_total > 0);
 }
+
+/// With m = n the QP method solves the square system (and falls back to the box QP when
+/// the solution leaves the limits): without allocating either.
+#[test]
+fn the_square_qp_does_not_allocate() {
+    let robot = Robot::<6, 6>::new(crate::common::octahedron6()).unwrap();
+    let x = SVector::<f64, 6>::new(0.05, -0.03, 1.5, 0.02, -0.01, 0.03);
+    let wm = wrench_matrix(&robot, KinematicModel::Point, &x).unwrap();
+    let w = robot.gravity_wrench(&x);
+    let mut td = TensionDistribution::<6, 6>::new(TdMethod::Qp).unwrap();
+    let (lo, hi, tight) = (SVector::repeat(1.0), SVector::repeat(1000.0), SVector::repeat(5.0));
+    let mut sink = 0.0;
+    let info = allocation_counter::measure(|| {
+        for _ in 0..10 {
+            sink += td.distribute(&w, &wm, &lo, &hi).unwrap().tensions[0];
+            sink += td.distribute(&w, &wm, &lo, &tight).unwrap().tensions[0];
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(info.count_total, 0, "{info:?}");
+}
+
+/// The workspace evaluator owns its buffers: a pose allocates nothing, with a fixed cable
+/// count and with one known at run time (wrench feasibility, the margins, cable lengths,
+/// interference; wrench closure and the condition number go through an SVD, which
+/// allocates in both).
+#[cfg(feature = "std")]
+#[test]
+fn the_workspace_evaluator_does_not_allocate_per_pose() {
+    use cdpr_kinematics::workspace::{
+        Criteria, DynWorkspaceAnalyzer, InterferenceOptions, MetricSelection, WorkspaceAnalyzer,
+    };
+    use cdpr_model::DynRobot;
+
+    let model = presets::hrpcable();
+    let mut rng = Rng::new(7);
+    let poses: Vec<_> = (0..50).map(|_| hrp_pose(&mut rng)).collect();
+    let metrics =
+        MetricSelection { capacity_margin: true, tension_margin: true, ..Default::default() };
+    let all = Criteria {
+        interference: Some(InterferenceOptions::default()),
+        cable_length: Some(cdpr_kinematics::workspace::LengthLimits { min: 0.1, max: 10.0 }),
+        ..Criteria::static_equilibrium()
+    };
+    let fixed =
+        WorkspaceAnalyzer::new(Robot::<6, 8>::new(model.clone()).unwrap(), all.clone(), metrics)
+            .unwrap();
+    let dynamic =
+        DynWorkspaceAnalyzer::new(DynRobot::<6>::new(model).unwrap(), all, metrics).unwrap();
+    let (mut ef, mut ed) = (fixed.evaluator(), dynamic.evaluator());
+    // Warm up (the wrench list takes its one entry).
+    ef.evaluate(&poses[0]).unwrap();
+    ed.evaluate(&poses[0]).unwrap();
+    let mut inside = 0;
+    let info_fixed = allocation_counter::measure(|| {
+        for x in &poses {
+            inside += ef.evaluate(x).unwrap().inside as usize;
+        }
+    });
+    let info_dynamic = allocation_counter::measure(|| {
+        for x in &poses {
+            inside += ed.evaluate(x).unwrap().inside as usize;
+        }
+    });
+    assert!(inside > 0 && inside < 2 * poses.len(), "both answers occur: {inside}");
+    assert_eq!(info_fixed.count_total, 0, "fixed: {info_fixed:?}");
+    assert_eq!(info_dynamic.count_total, 0, "dynamic: {info_dynamic:?}");
+}

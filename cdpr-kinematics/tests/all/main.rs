@@ -4,6 +4,7 @@
 mod alloc;
 mod common;
 mod diff;
+mod dynamic;
 mod fk;
 mod ik;
 mod tension;
