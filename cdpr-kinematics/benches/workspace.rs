@@ -1,5 +1,6 @@
 //! Workspace benchmarks: the per-pose wrench-feasibility test of HRPCable (one pose, one
-//! thread) and a parallel grid.
+//! thread) and a parallel grid, with the cable count fixed at compile time (`Robot<6, 8>`)
+//! and known at run time (`DynRobot<6>`, the CLI's path; `*_dynamic`).
 //!
 //! ```text
 //! cargo bench -p cdpr-kinematics --bench workspace
@@ -10,10 +11,10 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 
 use cdpr_kinematics::workspace::{
-    Criteria, MetricSelection, OrientationSet, PoseGrid, PositionGrid, RequiredWrench,
-    StaticsSolver, WorkspaceAnalyzer,
+    Criteria, DynWorkspaceAnalyzer, MetricSelection, OrientationSet, PoseGrid, PositionGrid,
+    RequiredWrench, StaticsSolver, WorkspaceAnalyzer,
 };
-use cdpr_model::{Robot, presets};
+use cdpr_model::{DynRobot, Robot, presets};
 use nalgebra::SVector;
 
 fn bench(c: &mut Criterion) {
@@ -82,6 +83,23 @@ fn bench(c: &mut Criterion) {
         })
     });
 
+    let dynamic = DynWorkspaceAnalyzer::new(
+        DynRobot::<6>::new(presets::hrpcable()).expect("preset"),
+        Criteria::static_equilibrium(),
+        MetricSelection::default(),
+    )
+    .expect("valid");
+    group.bench_function("pose_static_equilibrium_1000_poses_dynamic", |b| {
+        let mut ev = dynamic.evaluator();
+        b.iter(|| {
+            let mut inside = 0;
+            for x in &poses {
+                inside += ev.evaluate(x).expect("valid").inside as usize;
+            }
+            black_box(inside)
+        })
+    });
+
     let grid = PoseGrid::new(
         PositionGrid::new([50, 40, 50], [-3.5, 3.5, -1.5, 1.5, 0.0, 3.0]).expect("grid"),
         OrientationSet::identity(),
@@ -90,6 +108,9 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("grid_static_equilibrium_100k_parallel", |b| {
         b.iter(|| black_box(analyzer.evaluate_grid(&grid, None).expect("valid").inside_count))
+    });
+    group.bench_function("grid_static_equilibrium_100k_parallel_dynamic", |b| {
+        b.iter(|| black_box(dynamic.evaluate_grid(&grid, None).expect("valid").inside_count))
     });
 
     let boxed = WorkspaceAnalyzer::new(

@@ -1,8 +1,16 @@
 //! Kinematics, statics and workspace analysis of cable-driven parallel robots.
 //!
-//! Everything here works on a statically sized [`Robot<N, M>`](cdpr_model::Robot) from
-//! `cdpr-model` (n degrees of freedom, m cables) and allocates nothing per call on the
-//! fixed-size path:
+//! Everything here works on a [`GenericRobot<N, M>`](cdpr_model::GenericRobot) from
+//! `cdpr-model` (n = `N` degrees of freedom, the cables counted by the nalgebra dimension
+//! `M`), in two instantiations of the same code: [`Robot<N, M>`](cdpr_model::Robot), whose
+//! m is fixed at compile time and which allocates nothing per call, and
+//! [`DynRobot<N>`](cdpr_model::DynRobot), whose m comes from the model file (any m >= n)
+//! and which gives the same bits. Types that carry per-cable data are named in threes:
+//! `Generic*` over `M: Dim` ([`GenericTensionDistribution`]), the old name for a fixed m
+//! ([`TensionDistribution<N, M>`]) and `Dyn*` for a run-time one
+//! ([`DynTensionDistribution<N>`]). Generic code states one bound,
+//! `where DefaultAllocator: CableAllocator<N, M>` ([`cdpr_model::CableAllocator`]).
+//!
 //!
 //! * [`ik`]: cable lengths, unit vectors and the wrench matrix W for the point-anchor and
 //!   the pulley model ([`KinematicModel`]);
@@ -44,6 +52,31 @@
 //! let mut td = TensionDistribution::<6, 8>::new(TdMethod::ImprovedClosedForm)?;
 //! let r = td.distribute(&w, &wm, robot.tension_min(), robot.tension_max())?;
 //! assert!(r.feasible && (wm * r.tensions + w).norm() < 1e-6);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! The same on a robot read from a file, whose cable count is only known at run time:
+//!
+//! ```
+//! use cdpr_kinematics::{DynTensionDistribution, ForwardKinematics, KinematicModel, TdMethod};
+//! use cdpr_kinematics::{cable_lengths, wrench_matrix};
+//! use cdpr_model::{DynRobot, io, presets};
+//! use nalgebra::SVector;
+//!
+//! # fn main() -> Result<(), cdpr_kinematics::KinematicsError> {
+//! let model = io::from_toml_str(presets::HRPCABLE_TOML)?; // any file, any m
+//! let robot = DynRobot::<6>::new(model)?;
+//! let x = SVector::<f64, 6>::new(0.2, -0.1, 1.2, 0.0, 0.05, 0.0);
+//! let lengths = cable_lengths(&robot, KinematicModel::Point, &x)?; // a DVector
+//! let guess = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+//! let fk = ForwardKinematics::new(KinematicModel::Point).solve(&robot, &lengths, &guess)?;
+//! assert!(fk.converged() && (fk.pose - x).amax() < 1e-7);
+//! let w = robot.gravity_wrench(&x);
+//! let wm = wrench_matrix(&robot, KinematicModel::Point, &x)?; // 6 x m
+//! let mut td = DynTensionDistribution::<6>::for_robot(TdMethod::ImprovedClosedForm, &robot)?;
+//! let r = td.distribute(&w, &wm, robot.tension_min(), robot.tension_max())?;
+//! assert!(r.feasible && (&wm * &r.tensions + w).norm() < 1e-6);
 //! # Ok(())
 //! # }
 //! ```

@@ -44,7 +44,10 @@
 //! ```
 //!
 //! Planar robots use the same code: their grid has one z point (z is ignored), their
-//! orientations are `(0, 0, theta)`, and their "volume" is an area (m^2).
+//! orientations are `(0, 0, theta)`, and their "volume" is an area (m^2). So do robots
+//! whose cable count is only known at run time: [`DynWorkspaceAnalyzer`] on a
+//! [`DynRobot`](cdpr_model::DynRobot) gives the map of the fixed-size analyzer, and its
+//! evaluators keep their buffers, so that a pose allocates nothing either.
 
 mod analysis;
 mod error;
