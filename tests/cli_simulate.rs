@@ -67,3 +67,29 @@ fn simulate_bad_scenario_exits_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown scenario"));
 }
+
+#[test]
+fn simulate_names_the_sizes_it_was_compiled_for() {
+    // HRPCable with every cable drawn twice and once more: 24 cables, a size the fixed-size
+    // simulator is not compiled for (the kinematics commands take it).
+    let mut model = cdpr_model::presets::hrpcable();
+    let cables = model.cables.clone();
+    model.cables.extend_from_slice(&cables);
+    model.cables.extend_from_slice(&cables);
+    let dir = std::env::temp_dir().join(format!("cdpr-sim-size-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("hrpcable24.toml");
+    cdpr_model::io::save(&model, &file).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(["simulate", "--scenario", "nominal", "--quick", "--json", "--robot"])
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("n = 6, m = 24") && err.contains("simulation"), "{err}");
+    assert!(err.contains("StandardSizes") && err.contains("(6, 16)"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
