@@ -44,7 +44,10 @@
 //! ```
 //!
 //! Planar robots use the same code: their grid has one z point (z is ignored), their
-//! orientations are `(0, 0, theta)`, and their "volume" is an area (m^2).
+//! orientations are `(0, 0, theta)`, and their "volume" is an area (m^2). So do robots
+//! whose cable count is only known at run time: [`DynWorkspaceAnalyzer`] on a
+//! [`DynRobot`](cdpr_model::DynRobot) gives the map of the fixed-size analyzer, and its
+//! evaluators keep their buffers, so that a pose allocates nothing either.
 
 mod analysis;
 mod error;
@@ -54,7 +57,10 @@ mod output;
 mod spec;
 mod statics;
 
-pub use analysis::{Metric, PoseEvaluator, PoseReport, Progress, WorkspaceAnalyzer, WorkspaceMap};
+pub use analysis::{
+    DynPoseEvaluator, DynWorkspaceAnalyzer, GenericPoseEvaluator, GenericWorkspaceAnalyzer, Metric,
+    PoseEvaluator, PoseReport, Progress, WorkspaceAnalyzer, WorkspaceMap,
+};
 pub use error::{Result, WorkspaceError};
 pub use grid::{Axis, OrientationSet, PoseGrid, PositionGrid, pose_vector};
 pub use interference::{
@@ -63,4 +69,7 @@ pub use interference::{
 };
 pub use output::{Plane, SectionPlot, csv_string, section_svg, write_csv, write_svg};
 pub use spec::{Criteria, LengthLimits, MetricSelection, RequiredWrench};
-pub use statics::{RANK_TOLERANCE, StaticsSolver, capacity_margin, condition_number};
+pub use statics::{
+    DynStaticsSolver, GenericStaticsSolver, RANK_TOLERANCE, StaticsSolver, capacity_margin,
+    condition_number,
+};
