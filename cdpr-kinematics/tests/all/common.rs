@@ -158,14 +158,14 @@ pub fn planar4_in_code() -> RobotModel {
     }
 }
 
-/// The WireX HRPCables file from `CDPR_MODEL_CORPUS`, or `None` (with the skip message).
-pub fn wirex_hrpcables() -> Option<RobotModel> {
-    let Ok(dir) = std::env::var("CDPR_MODEL_CORPUS") else {
-        println!("skipped: CDPR_MODEL_CORPUS not set");
-        return None;
-    };
+/// The WireX HRPCables file from the folder named by `CDPR_MODEL_CORPUS`. The tests that
+/// call this are `#[ignore = "needs CDPR_MODEL_CORPUS"]`; run without the variable they
+/// fail here, never pass unchecked.
+pub fn wirex_hrpcables() -> RobotModel {
+    let dir = std::env::var_os("CDPR_MODEL_CORPUS")
+        .expect("CDPR_MODEL_CORPUS is not set: it names the folder of other projects' model files");
     let path = std::path::Path::new(&dir).join("wirex/HRPCables.wcrfx");
-    Some(cdpr_model::io::load(&path).expect("HRPCables.wcrfx loads"))
+    cdpr_model::io::load(&path).expect("HRPCables.wcrfx loads")
 }
 
 /// A robot with as many cables as degrees of freedom (m = n = 6): the octahedral

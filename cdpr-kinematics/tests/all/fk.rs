@@ -172,8 +172,9 @@ fn bad_input_is_an_error() {
 }
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn wirex_hrpcables_round_trip() {
-    let Some(model) = crate::common::wirex_hrpcables() else { return };
+    let model = crate::common::wirex_hrpcables();
     let robot = Robot::<6, 8>::new(model).unwrap();
     let mut rng = Rng::new(12);
     let fk = ForwardKinematics::new(KinematicModel::Point);

@@ -277,8 +277,9 @@ fn invalid_pulley_poses_name_the_cable() {
 }
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn wirex_hrpcables_goes_through_the_same_code() {
-    let Some(model) = crate::common::wirex_hrpcables() else { return };
+    let model = crate::common::wirex_hrpcables();
     let robot = Robot::<6, 8>::new(model).unwrap();
     let x = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
     let mut rng = Rng::new(5);

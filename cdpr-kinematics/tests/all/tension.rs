@@ -517,16 +517,17 @@ fn planar_and_suspended_robots_go_through_the_same_code() {
         }
         assert!(feasible > 0, "{method} on the suspended fixture");
     }
-    // WireX's suspended HRPCables, when the corpus is available.
-    if let Some(model) = crate::common::wirex_hrpcables() {
-        let robot = Robot::<6, 8>::new(model).unwrap();
-        let x = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
-        let mut qp = TensionDistribution::<6, 8>::new(TdMethod::Qp).unwrap();
-        let r = qp.distribute_at_pose(&robot, KinematicModel::Point, &x, None).unwrap();
-        let wm = wrench_matrix(&robot, KinematicModel::Point, &x).unwrap();
-        check_result(&r, &robot.gravity_wrench(&x), &wm, robot.tension_min(), robot.tension_max());
-        println!("WireX HRPCables at (0, 0, 1): {} ({})", r.status.as_str(), r.tensions);
-    }
+}
+
+#[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
+fn wirex_suspended_hrpcables_qp() {
+    let robot = Robot::<6, 8>::new(crate::common::wirex_hrpcables()).unwrap();
+    let x = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+    let mut qp = TensionDistribution::<6, 8>::new(TdMethod::Qp).unwrap();
+    let r = qp.distribute_at_pose(&robot, KinematicModel::Point, &x, None).unwrap();
+    let wm = wrench_matrix(&robot, KinematicModel::Point, &x).unwrap();
+    check_result(&r, &robot.gravity_wrench(&x), &wm, robot.tension_min(), robot.tension_max());
 }
 
 #[test]

@@ -10,13 +10,9 @@ use cdpr_kinematics::workspace::{
 use cdpr_model::Robot;
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn wirex_suspended_hrpcable() {
-    let Some(dir) = std::env::var_os("CDPR_MODEL_CORPUS") else {
-        println!("skipped: CDPR_MODEL_CORPUS not set");
-        return;
-    };
-    let path = std::path::Path::new(&dir).join("wirex/HRPCables.wcrfx");
-    let mut model = cdpr_model::io::load(&path).unwrap();
+    let mut model = crate::common::wirex_hrpcables();
     model.set_tension_limits(50.0, 1500.0);
     let robot = Robot::<6, 8>::new(model).unwrap();
     assert!(robot.anchors().iter().all(|a| a.z > 2.9), "a suspended layout");

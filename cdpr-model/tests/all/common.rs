@@ -10,14 +10,15 @@ pub fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(name)
 }
 
-/// The folder of other projects' model files, or `None` after printing the skip line.
-pub fn corpus() -> Option<PathBuf> {
+/// The folder of other projects' model files. The tests that call this are
+/// `#[ignore = "needs CDPR_MODEL_CORPUS"]`; run with `--include-ignored` and without the
+/// variable, they fail here rather than pass without checking anything.
+pub fn corpus() -> PathBuf {
     match std::env::var_os("CDPR_MODEL_CORPUS") {
-        Some(dir) if !dir.is_empty() => Some(PathBuf::from(dir)),
-        _ => {
-            println!("skipped: CDPR_MODEL_CORPUS not set");
-            None
-        }
+        Some(dir) if !dir.is_empty() => PathBuf::from(dir),
+        _ => panic!(
+            "CDPR_MODEL_CORPUS is not set: it names the folder of other projects' model files"
+        ),
     }
 }
 

@@ -32,8 +32,9 @@ fn wrench_matrix_rank(model: RobotModel) -> usize {
 }
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn every_wirex_file_loads() {
-    let Some(root) = corpus() else { return };
+    let root = corpus();
     let files = files_with_extension(&root.join("wirex"), "wcrfx");
     assert!(files.len() >= 3, "expected the shared .wcrfx files, found {files:?}");
     for path in files {
@@ -64,8 +65,9 @@ fn every_wirex_file_loads() {
 }
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn wirex_hrpcables_winch_and_platform() {
-    let Some(root) = corpus() else { return };
+    let root = corpus();
     let model = io::load(&root.join("wirex/HRPCables.wcrfx")).unwrap();
     // The Tecnalia winch (the chains name "IPAnema-Winde", which the file lacks).
     assert_eq!((model.winch.drum_radius, model.winch.gear_ratio), (0.075, 25.0));
@@ -81,8 +83,9 @@ fn wirex_hrpcables_winch_and_platform() {
 }
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn every_caspr_model_loads() {
-    let Some(root) = corpus() else { return };
+    let root = corpus();
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(root.join("caspr"))
         .unwrap()
         .flatten()
@@ -136,8 +139,9 @@ fn match_cables(a: &RobotModel, b: &RobotModel) -> Vec<usize> {
 }
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn ipanema1_agrees_between_wirex_and_caspr_and_the_preset() {
-    let Some(root) = corpus() else { return };
+    let root = corpus();
     let wirex = io::load(&root.join("wirex/IPAnema.wcrfx")).unwrap();
     let caspr = io::load(&root.join("caspr/IPAnema_1")).unwrap();
     assert_eq!(wirex.cable_count(), caspr.cable_count());
@@ -164,8 +168,9 @@ fn ipanema1_agrees_between_wirex_and_caspr_and_the_preset() {
 }
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn planar4_preset_is_kntu_planar() {
-    let Some(root) = corpus() else { return };
+    let root = corpus();
     let caspr = io::load(&root.join("caspr/KNTU_planar")).unwrap();
     let preset = presets::planar4();
     assert_same_robot(&preset, &caspr, 1e-12);
@@ -199,8 +204,9 @@ fn column(v: &serde_json::Value) -> Vector3<f64> {
 }
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn hrpcable_preset_matches_the_ocdpr_file() {
-    let Some(root) = corpus() else { return };
+    let root = corpus();
     let text = std::fs::read_to_string(root.join("ocdpr/8_cable_HRPCable.json")).unwrap();
     assert!(
         serde_json::from_str::<serde_json::Value>(&text).is_err(),
@@ -220,16 +226,12 @@ fn hrpcable_preset_matches_the_ocdpr_file() {
 }
 
 #[test]
-fn hrpcable_preset_matches_the_design_table_when_present() {
-    // DESIGN.md sits next to the corpus in the shared folder.
-    let Some(root) = corpus() else { return };
-    let Ok(text) = std::fs::read_to_string(root.join("../DESIGN.md")) else {
-        println!("skipped: no DESIGN.md next to the corpus");
-        return;
-    };
-    let start = text.find("## 7. HRPCable").unwrap();
-    let end = start + text[start..].find("## 8.").unwrap_or(text.len() - start);
-    let section = &text[start..end];
+fn hrpcable_preset_matches_the_design_table() {
+    // The table of docs/hrpcable.md, which the preset was typed from.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/hrpcable.md");
+    let text = std::fs::read_to_string(&path).expect("docs/hrpcable.md");
+    let start = text.find("## Geometry").unwrap();
+    let section = &text[start..text.find("## Tension limits").unwrap()];
     let triple = |s: &str| -> Vector3<f64> {
         let v: Vec<f64> = s
             .trim()
@@ -244,8 +246,8 @@ fn hrpcable_preset_matches_the_design_table_when_present() {
     for line in section.lines().filter(|l| l.starts_with("| ") && l.contains('(')) {
         let cells: Vec<&str> = line.split('|').map(str::trim).collect();
         let i: usize = cells[1].parse().unwrap();
-        assert_eq!(triple(cells[2]), preset.cables[i - 1].anchor, "DESIGN a_{i}");
-        assert_eq!(triple(cells[3]), preset.cables[i - 1].attachment, "DESIGN b_{i}");
+        assert_eq!(triple(cells[2]), preset.cables[i - 1].anchor, "docs a_{i}");
+        assert_eq!(triple(cells[3]), preset.cables[i - 1].attachment, "docs b_{i}");
         rows += 1;
     }
     assert_eq!(rows, 8);
@@ -253,8 +255,9 @@ fn hrpcable_preset_matches_the_design_table_when_present() {
 }
 
 #[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
 fn caspr_single_file_is_a_clear_error() {
-    let Some(root) = corpus() else { return };
+    let root = corpus();
     let err = io::load(&root.join("caspr/IPAnema_1/IPAnema_1_bodies.xml")).unwrap_err();
     assert_eq!(err.kind(), ErrorKind::Unsupported);
 }

@@ -60,8 +60,8 @@ fn payload_quick_orientation_within_the_papers_bound() {
 }
 
 #[test]
-#[ignore = "not reproduced at dt = 10 ms: the 11.5 kg mismatch leaves a 7.3 mm steady offset (see the issue note)"]
-fn payload_quick_translation_within_the_papers_bound() {
+#[ignore = "paper target not met yet: at dt = 10 ms the 11.5 kg the MPC does not know leaves a 7.3 mm steady offset (no integral action; issue 15 adds an offset-free MPC)"]
+fn paper_target_payload_quick_translation_within_the_papers_bound() {
     let (r, _) = quick_run(Scenario::payload(), ControllerKind::Mpc);
     let t = r.max_translation_error_after_payload_mm.unwrap();
     assert!(t < 6.0, "translation error after the payload {t} mm");
