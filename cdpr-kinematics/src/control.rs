@@ -45,8 +45,9 @@ pub enum SolveStatus {
 pub struct ControllerOutput<const N: usize, const M: usize> {
     /// Desired cable tensions `tau_d` (N), always finite and within the limits.
     pub tensions: SVector<f64, M>,
-    /// Predicted twist at the next sampling instant, for the inner loop's feedforward
-    /// (`t_MPC`; the baselines give the reference twist).
+    /// The twist the controller's model predicts at the next sampling instant under
+    /// `tensions`, for the inner loop's feedforward (`t_MPC`); see the timing contract of
+    /// [`Controller`].
     pub predicted_twist: SVector<f64, N>,
     /// Status of the optimisation.
     pub status: SolveStatus,
@@ -108,6 +109,22 @@ pub enum ControlError {
 
 /// An outer-loop controller: from the estimated state and the reference to desired
 /// cable tensions. `step` must not allocate.
+///
+/// # Timing contract
+///
+/// A step at the sampling instant `t = input.time` (period `dt = period()`):
+///
+/// - **state**: `input.pose`, `input.twist` and `input.measured_tensions` belong to `t`
+///   (read in the same tick, before the step);
+/// - **reference**: `input.reference[j]` is the reference at `t + (j + 1) dt`, for
+///   `j = 0 .. reference_len() - 1`; the reference at `t` itself is not given (a law that
+///   needs it, like computed torque, reconstructs it from `reference[0]`);
+/// - **output**: `tensions` are applied from `t` on and held over `[t, t + dt)`;
+///   `predicted_twist` is the twist the controller's model expects at `t + dt` under those
+///   tensions (the inner loop's velocity feedforward).
+///
+/// A controller driven this way on its own model with the state exactly on the
+/// reference tracks it with zero error at every instant.
 ///
 /// `step` returns [`ControlError::DeadlineMissed`] when it has no result for this
 /// sampling instant; the caller then keeps applying the previous command. Any other error
