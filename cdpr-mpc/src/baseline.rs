@@ -285,10 +285,20 @@ impl<const N: usize, const M: usize> Controller<N, M> for ComputedTorque<N, M> {
             return Err(ControlError::InvalidReference { reason: "non-finite reference" });
         }
         let s = &self.settings;
-        let e = self.pose_error(&input.pose, &reference.pose);
-        let e_dot = reference.twist - input.twist;
+        // The timing contract: the state belongs to `time`, `reference[0]` to `time + dt`.
+        // The law needs the reference at `time`, reconstructed from the sample at
+        // `time + dt` by a second-order step back along it (exact for a quadratic path;
+        // O(dt^3) otherwise).
+        let twist_rate_d = reference.twist_rate;
+        let twist_d = reference.twist - twist_rate_d * s.dt;
+        let mid_twist = reference.twist - twist_rate_d * (0.5 * s.dt);
+        let back =
+            self.robot.pose_rate(&reference.pose, &mid_twist).map_err(ControlError::Model)?;
+        let pose_d = reference.pose - back * s.dt;
+        let e = self.pose_error(&input.pose, &pose_d);
+        let e_dot = twist_d - input.twist;
         let integral = (self.integral + e * s.dt).zip_map(&s.integral_limit, |v, l| v.clamp(-l, l));
-        let acceleration = reference.twist_rate
+        let acceleration = twist_rate_d
             + s.kd.component_mul(&e_dot)
             + s.kp.component_mul(&e)
             + s.ki.component_mul(&integral);
@@ -332,9 +342,20 @@ impl<const N: usize, const M: usize> Controller<N, M> for ComputedTorque<N, M> {
             (false, TdStatus::MaxIterations) => SolveStatus::MaxIterations,
             (false, _) => SolveStatus::Infeasible,
         };
+        // The inner loop's feedforward: the twist the model predicts at `time + dt` under
+        // the tensions applied, as the MPC gives (not the reference twist, which would
+        // turn any tracking error into a fight between the stiff cables and the loop).
+        let acceleration_model = self
+            .robot
+            .forward_dynamics(&input.pose, &input.twist, &tau, &SVector::zeros())
+            .map_err(ControlError::Model)?;
+        let predicted_twist = input.twist + acceleration_model * s.dt;
+        if !all_finite(predicted_twist.as_slice()) {
+            return Err(ControlError::NonFiniteOutput { what: "predicted twist" });
+        }
         Ok(ControllerOutput {
             tensions: tau,
-            predicted_twist: reference.twist,
+            predicted_twist,
             status,
             iterations: result.iterations,
             kkt_residual: 0.0,

@@ -72,6 +72,11 @@ pub struct Condenser<const N: usize, const M: usize> {
     angle_rows: [bool; N],
     /// Horizon sums `ax_j`, `at_j`.
     sums: Vec<(SVector<f64, N>, SVector<f64, N>)>,
+    /// The reference tension of the internal-force regularisation; `None`: the paper's
+    /// `U^T K_U U`.
+    reference_tension: Option<SVector<f64, M>>,
+    /// The weight of the internal-force regularisation.
+    internal_force_weight: f64,
 }
 
 impl<const N: usize, const M: usize> Condenser<N, M> {
@@ -123,7 +128,34 @@ impl<const N: usize, const M: usize> Condenser<N, M> {
             step_weight,
             angle_rows,
             sums: vec![(SVector::zeros(), SVector::zeros()); hc],
+            reference_tension: None,
+            internal_force_weight: 0.0,
         }
+    }
+
+    /// Regularises the internal force only, with `weight`, towards `reference` (`Some`), or
+    /// the tensions themselves with `K_U` (`None`, the paper's cost). See
+    /// [`Regularisation`](crate::settings::Regularisation).
+    pub fn set_reference_tension(&mut self, reference: Option<SVector<f64, M>>, weight: f64) {
+        self.reference_tension = reference;
+        self.internal_force_weight = weight;
+    }
+
+    /// The per-step regularisation matrix `R` of `tau^T R tau`: `K_U` (the paper's), or
+    /// `k_N N` (`k_N` the internal-force weight) with `N = I - W^T (W W^T)^-1 W` the projector on the null space of `W`
+    /// (the internal force). Where `W` loses rank the projector is not defined and `K_U`
+    /// itself is used, so that the QP stays strictly convex.
+    pub fn regularisation_matrix(&self, lin: &Linearisation<N, M>) -> SMatrix<f64, M, M> {
+        let k = SMatrix::<f64, M, M>::from_diagonal(&self.tension_weights);
+        if self.reference_tension.is_none() {
+            return k;
+        }
+        let w = &lin.wrench_matrix;
+        let Some(chol) = (w * w.transpose()).cholesky() else { return k };
+        let projector = SMatrix::<f64, M, M>::identity() - w.tr_mul(&chol.solve(w));
+        // N is idempotent and symmetric, so N^T k_N N = k_N N; symmetrised exactly, as the
+        // QP expects.
+        (projector + projector.transpose()) * (0.5 * self.internal_force_weight)
     }
 
     /// The tabulated horizon coefficients.
@@ -200,11 +232,17 @@ impl<const N: usize, const M: usize> Condenser<N, M> {
             }
         }
         let kd = self.step_weight;
+        let reg = self.regularisation_matrix(lin);
         for i in 0..hc {
             let q_diag = if i + 1 < hc { 2.0 * kd } else { kd };
+            for c in 0..M {
+                for r in 0..M {
+                    h[(i * M + c) * ld + i * M + r] += reg[(r, c)];
+                }
+            }
             for r in 0..M {
                 let v = i * M + r;
-                h[v * ld + v] += self.tension_weights[r] + q_diag;
+                h[v * ld + v] += q_diag;
                 if i + 1 < hc {
                     let w = v + M;
                     h[v * ld + w] -= kd;
@@ -273,6 +311,14 @@ impl<const N: usize, const M: usize> Condenser<N, M> {
         }
         for r in 0..M {
             d[r] -= self.step_weight * tau_prev[r];
+        }
+        if let Some(reference) = &self.reference_tension {
+            let pull = self.regularisation_matrix(lin) * reference;
+            for j in 0..hc {
+                for r in 0..M {
+                    d[j * M + r] -= pull[r];
+                }
+            }
         }
     }
 }

@@ -48,6 +48,7 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod analysis;
 pub mod baseline;
 pub mod condense;
 pub mod mpc;
@@ -60,7 +61,10 @@ pub use cdpr_kinematics::control::{
     ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus,
 };
 pub use mpc::{Mpc, MpcDiagnostics, PredictedTrajectory};
-pub use settings::{LimitProblem, MpcSettings, PreviousTensions, SettingsError, StateWeights};
+pub use settings::{
+    LimitProblem, MpcSettings, OffsetFree, PreviousTensions, Regularisation, SettingsError,
+    StateWeights,
+};
 
 /// The README's example, compiled and run as a doctest.
 #[cfg(doctest)]

@@ -59,6 +59,11 @@ pub struct Mpc<const N: usize, const M: usize> {
     condensed: bool,
     last_command: Option<SVector<f64, M>>,
     diagnostics: MpcDiagnostics,
+    /// The offset-free option's disturbance acceleration estimate `d`.
+    disturbance: SVector<f64, N>,
+    /// The twist the last successful step predicted for this instant (with its command and
+    /// `d`), for the observer's prediction error.
+    expected_twist: Option<SVector<f64, N>>,
 }
 
 impl<const N: usize, const M: usize> Mpc<N, M> {
@@ -85,6 +90,11 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
             qp_settings = qp_settings.max_iter(iterations);
         }
         let qp = BoxQp::with_settings(nu, qp_settings);
+        let mut condenser = condenser;
+        condenser.set_reference_tension(
+            settings.reference_tension(&robot),
+            settings.internal_force_weight,
+        );
         Ok(Mpc {
             robot,
             settings,
@@ -103,7 +113,15 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
             condensed: false,
             last_command: None,
             diagnostics: MpcDiagnostics::default(),
+            disturbance: SVector::zeros(),
+            expected_twist: None,
         })
+    }
+
+    /// The offset-free option's disturbance acceleration estimate `d` (zero when the
+    /// option is off), in twist-rate units (m/s^2, rad/s^2).
+    pub fn disturbance_estimate(&self) -> &SVector<f64, N> {
+        &self.disturbance
     }
 
     /// The robot model the MPC predicts with.
@@ -196,8 +214,13 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
         if !all_finite(twist.as_slice()) {
             return Err(ControlError::NonFiniteState { field: "twist" });
         }
-        let lin = Linearisation::new(&self.robot, self.settings.dt, pose, twist)
+        let expected = self.expected_twist.take();
+        let mut lin = Linearisation::new(&self.robot, self.settings.dt, pose, twist)
             .map_err(ControlError::Model)?;
+        if let Some(offset_free) = self.settings.offset_free {
+            self.update_disturbance(&lin, offset_free.gain, twist, expected.as_ref());
+            lin.add_disturbance(&self.disturbance);
+        }
         let finite = all_finite(lin.bx.as_slice())
             && all_finite(lin.bt.as_slice())
             && all_finite(lin.vx.as_slice())
@@ -207,6 +230,29 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
             return Err(ControlError::Model(non_finite_model("linearisation")));
         }
         Ok(self.lin.insert(lin))
+    }
+
+    /// The observer of the offset-free option: `d += L (t - t^) / dt`, kept within the
+    /// acceleration the whole tension range produces at this pose (so that neither a
+    /// saturated command nor a bad estimate winds it up without bound).
+    fn update_disturbance(
+        &mut self,
+        lin: &Linearisation<N, M>,
+        gain: f64,
+        twist: &SVector<f64, N>,
+        expected: Option<&SVector<f64, N>>,
+    ) {
+        let Some(expected) = expected else { return };
+        let innovation = (twist - expected) * (gain / lin.dt);
+        if !all_finite(innovation.as_slice()) {
+            return;
+        }
+        let range = self.tension_max - self.tension_min;
+        for r in 0..N {
+            let authority = (0..M).map(|j| lin.bt[(r, j)].abs() * range[j]).sum::<f64>() / lin.dt;
+            self.disturbance[r] =
+                (self.disturbance[r] + innovation[r]).clamp(-authority, authority);
+        }
     }
 
     /// Stage 2: builds `Hc` and `d` for the reference window `y_d1 .. y_dhp` (at least
@@ -300,6 +346,7 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
             self.u[i].clamp(self.tension_min[i], self.tension_max[i])
         });
         let predicted_twist = lin.twist + lin.bt * tau + lin.vt;
+        self.expected_twist = Some(predicted_twist);
         self.last_command = Some(tau);
         Ok(ControllerOutput {
             tensions: tau,
@@ -375,6 +422,8 @@ impl<const N: usize, const M: usize> Controller<N, M> for Mpc<N, M> {
         self.condensed = false;
         self.last_command = None;
         self.diagnostics = MpcDiagnostics::default();
+        self.disturbance = SVector::zeros();
+        self.expected_twist = None;
     }
 
     fn name(&self) -> &'static str {

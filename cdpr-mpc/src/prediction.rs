@@ -173,6 +173,14 @@ impl<const N: usize, const M: usize> Linearisation<N, M> {
         })
     }
 
+    /// Adds a constant disturbance acceleration `d` to the drift: `h += d`, so
+    /// `vt += dt d` and `vx += dt^2 P d` (the offset-free option).
+    pub fn add_disturbance(&mut self, acceleration: &SVector<f64, N>) {
+        let dvt = acceleration * self.dt;
+        self.vt += dvt;
+        self.vx += self.pose_rate_map * dvt * self.dt;
+    }
+
     /// One step of the frozen model from `(x, t)` under `tau`: `y' = A y + B tau + v`.
     pub fn step(
         &self,

@@ -65,6 +65,76 @@ pub enum PreviousTensions {
     LastCommand,
 }
 
+/// How the MPC's tension term `K_U` regularises the tensions.
+///
+/// The tracking term sees the tensions only through the wrench `W tau`: along the null
+/// space of `W` (the internal force of a redundant robot) it is blind, and the
+/// regularisation alone decides the tensions there. See `docs/mpc.md` (regularisation)
+/// for the stability argument.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Regularisation<const M: usize> {
+    /// The paper's `U^T K_U U`: every tension is pulled towards zero, in the range of `W`
+    /// too. It biases the wrench (a steady offset) and drives cables onto their lower
+    /// bounds, where the remaining cables can form a nearly singular wrench matrix and the
+    /// closed loop can lose stability (the P6 limit cycle of HRPCable with `hp dt = 60 ms`).
+    Paper,
+    /// `k_N sum_k (tau_k - tau_ref)^T N (tau_k - tau_ref)` with `N = I - W^+ W` the
+    /// projector on the null space of `W` and `k_N` the
+    /// [internal-force weight](MpcSettings::internal_force_weight): only the internal force
+    /// is pulled, towards the reference tension. The wrench is left to the tracking term (no bias), and no cable
+    /// is pulled onto a bound. The default.
+    #[default]
+    InternalForce,
+    /// As [`Regularisation::InternalForce`] with an explicit reference tension per cable
+    /// (N; within the limits). [`Regularisation::InternalForce`] takes the middle of the
+    /// limits, the tensions farthest from both.
+    InternalForceTowards(SVector<f64, M>),
+}
+
+/// The offset-free option: a constant disturbance acceleration `d` estimated from the
+/// prediction error of the twist and added to the prediction's constant term (and so to
+/// the predicted twist the inner loop's feedforward uses).
+///
+/// ```text
+/// d_k = d_(k-1) + L (t_k - t^_k) / dt,     t^_k = t_(k-1) + Bt tau_(k-1) + vt + dt d_(k-1)
+/// ```
+///
+/// On the frozen model with a constant disturbance the estimation error obeys
+/// `e_k = (1 - L) e_(k-1)`: the observer converges for `0 < L < 2`, monotonically for
+/// `L <= 1`, in about `dt / L` seconds. Smaller gains filter the twist estimate's noise
+/// more. The estimate is driven by the prediction error with the applied tensions, not by
+/// the tracking error, so a saturated command does not wind it up; it is also kept within
+/// the acceleration the tension range can produce at the current pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OffsetFree {
+    /// Observer gain `L`, `0 < L < 2`.
+    pub gain: f64,
+}
+
+impl Default for OffsetFree {
+    /// `L = 0.1`: a time constant of ten sampling periods.
+    fn default() -> Self {
+        OffsetFree { gain: DEFAULT_OBSERVER_GAIN }
+    }
+}
+
+/// The default weight `k_N` of the internal-force regularisation.
+///
+/// The tracking term is blind to the internal force, so along the null space of `W` the
+/// first command balances `k_du |tau_0 - z|^2` against `k_N |N (tau_0 - tau_ref)|^2`: it
+/// keeps `k_du / (k_du + k_N)` of the measured tensions `z` and takes the rest from the
+/// reference. With the paper's `k_du = 0.3`, `k_N = 0.3` passes half of the load pins'
+/// noise into the commands (against 99 % with the paper's `K_U = 3.3e-3`) and holds the
+/// internal force near the reference; unlike `K_U`, it does not bias the wrench however
+/// large it is. Larger weights filter more noise but, on HRPCable, cost tracking accuracy
+/// at the stiff poses (nominal pick-and-place, seed 1: 0.33 mm at `k_N = 3.3e-3`, 0.78 mm
+/// at 0.3, 1.26 mm at 0.5, 2.49 mm at 1; the reduced run's commanded total variation 594,
+/// 426, 402 and 372 N/s).
+pub const DEFAULT_INTERNAL_FORCE_WEIGHT: f64 = 0.3;
+
+/// The default observer gain of [`OffsetFree`].
+pub const DEFAULT_OBSERVER_GAIN: f64 = 0.1;
+
 /// Settings of [`crate::Mpc`]. Start from [`MpcSettings::paper`] (6-DOF robots) or
 /// [`MpcSettings::new`], change fields with the builder methods, and let
 /// [`crate::Mpc::new`] validate them.
@@ -102,11 +172,21 @@ pub struct MpcSettings<const N: usize, const M: usize> {
     pub qp_method: Method,
     /// QP iteration limit; `None` takes `cdpr-qp`'s default (`10 hc m + 100`).
     pub qp_max_iterations: Option<usize>,
+    /// How the tensions are regularised (default: the internal force only, towards the
+    /// middle of the limits).
+    pub regularisation: Regularisation<M>,
+    /// `k_N`, the weight of the internal-force regularisation (unused by
+    /// [`Regularisation::Paper`], which weighs with `K_U`).
+    pub internal_force_weight: f64,
+    /// The offset-free option (disturbance observer); `None`: off (the paper's MPC).
+    pub offset_free: Option<OffsetFree>,
 }
 
 impl<const M: usize> MpcSettings<6, M> {
-    /// The paper's settings (DESIGN section 4) with `dt = 10 ms`, the robot's own limits,
-    /// `z` = measured tensions and the default (primal active-set) QP method.
+    /// The paper's parameters (DESIGN section 4) with `dt = 10 ms`, the robot's own limits,
+    /// `z` = measured tensions, the default (primal active-set) QP method and the default
+    /// internal-force regularisation; add `.regularisation(Regularisation::Paper)` for the
+    /// paper's exact cost `U^T K_U U`.
     pub fn paper() -> Self {
         Self::new(
             SVector::from_column_slice(&PAPER_POSE_WEIGHTS),
@@ -136,7 +216,28 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
             previous_tensions: PreviousTensions::Measured,
             qp_method: Method::ActiveSet,
             qp_max_iterations: None,
+            regularisation: Regularisation::InternalForce,
+            internal_force_weight: DEFAULT_INTERNAL_FORCE_WEIGHT,
+            offset_free: None,
         }
+    }
+
+    /// Sets `k_N`, the weight of the internal-force regularisation.
+    pub fn internal_force_weight(mut self, weight: f64) -> Self {
+        self.internal_force_weight = weight;
+        self
+    }
+
+    /// Sets how `K_U` acts ([`Regularisation::Paper`] for the paper's exact cost).
+    pub fn regularisation(mut self, regularisation: Regularisation<M>) -> Self {
+        self.regularisation = regularisation;
+        self
+    }
+
+    /// Sets the offset-free option (`None`: off).
+    pub fn offset_free(mut self, offset_free: Option<OffsetFree>) -> Self {
+        self.offset_free = offset_free;
+        self
     }
 
     /// Sets the sampling time `dt` (s).
@@ -246,6 +347,7 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
         }
         check_weights("tension_weights", self.tension_weights.as_slice(), 0)?;
         check_weights("tension_step_weight", &[self.tension_step_weight], 0)?;
+        check_weights("internal_force_weight", &[self.internal_force_weight], 0)?;
         // Q is invertible, so k_du > 0 alone makes Hc positive definite; without it every
         // cable needs its own K_U weight, because E^T K_Y E is singular on the null space of W.
         if self.tension_step_weight <= 0.0
@@ -254,7 +356,33 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
             return Err(SettingsError::NotStrictlyConvex { cable });
         }
         check_tension_limits(robot, self.tension_limits.as_ref())?;
+        if let Regularisation::InternalForceTowards(reference) = &self.regularisation {
+            let (lo, hi) = self.limits_for(robot);
+            if let Some(cable) = (0..M).find(|&i| {
+                !(reference[i].is_finite() && reference[i] >= lo[i] && reference[i] <= hi[i])
+            }) {
+                return Err(SettingsError::ReferenceTension { cable, value: reference[cable] });
+            }
+        }
+        if let Some(of) = &self.offset_free
+            && !(of.gain.is_finite() && of.gain > 0.0 && of.gain < 2.0)
+        {
+            return Err(SettingsError::ObserverGain { value: of.gain });
+        }
         Ok(())
+    }
+
+    /// The reference tension of the internal-force regularisation with `robot`'s limits
+    /// (`None` for [`Regularisation::Paper`]).
+    pub fn reference_tension(&self, robot: &Robot<N, M>) -> Option<SVector<f64, M>> {
+        match self.regularisation {
+            Regularisation::Paper => None,
+            Regularisation::InternalForce => {
+                let (lo, hi) = self.limits_for(robot);
+                Some((lo + hi) * 0.5)
+            }
+            Regularisation::InternalForceTowards(reference) => Some(reference),
+        }
     }
 }
 
@@ -378,6 +506,20 @@ pub enum SettingsError {
         max: f64,
         /// What is wrong.
         reason: LimitProblem,
+    },
+    /// A reference tension of the internal-force regularisation outside the limits.
+    #[error("regularisation reference tension of cable {} = {value} N must lie within its limits", cable + 1)]
+    ReferenceTension {
+        /// 0-based cable index.
+        cable: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// An observer gain of the offset-free option outside `(0, 2)`.
+    #[error("offset_free.gain = {value} must lie in (0, 2) for the observer to converge")]
+    ObserverGain {
+        /// The value given.
+        value: f64,
     },
     /// The robot model is invalid.
     #[error("the robot model is invalid")]

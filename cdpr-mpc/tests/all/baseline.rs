@@ -3,6 +3,8 @@
 
 use crate::common::*;
 use cdpr_kinematics::TdMethod;
+use cdpr_kinematics::trajectory::TrajectorySample;
+use cdpr_model::Robot;
 use cdpr_model::pose::{euler_xyz_from_rotation, rotation_from_euler_xyz};
 use cdpr_mpc::{
     ComputedTorque, ComputedTorqueSettings, Controller, ControllerInput, LimitHandling,
@@ -20,8 +22,23 @@ fn input<'a>(
     ControllerInput { time: 0.0, pose: x, twist: t, reference, measured_tensions: tau }
 }
 
-/// With zero error, the tensions make the model accelerate exactly as the reference asks:
-/// `W tau = w_d = M tdot_d + C t - g`.
+/// The reference sample at `dt` of a path through `(x, t)` at 0 with constant twist rate
+/// `accel`, as the timing contract hands it (`reference[0]` at `time + dt`): the pose solves
+/// `x_1 = x + P(x_1, t + accel dt / 2) dt`.
+fn next_sample(robot: &Robot<6, 8>, x: V6, t: V6, accel: V6, dt: f64) -> TrajectorySample<6> {
+    let twist = t + accel * dt;
+    let mid = t + accel * (0.5 * dt);
+    let mut pose = x + robot.pose_rate(&x, &mid).unwrap() * dt;
+    for _ in 0..20 {
+        pose = x + robot.pose_rate(&pose, &mid).unwrap() * dt;
+    }
+    TrajectorySample { time: dt, pose, twist, twist_rate: accel }
+}
+
+/// The timing contract: with the state on the reference at `time` (and `reference[0]` at
+/// `time + dt`) the error is zero, and the tensions make the model accelerate exactly as
+/// the reference asks: `W tau = w_d = M tdot_d + C t - g`. A baseline that compared the
+/// state with `reference[0]` directly would see an error of `dt t_d` and miss.
 #[test]
 fn tensions_produce_the_reference_acceleration() {
     let robot = hrpcable();
@@ -32,14 +49,17 @@ fn tensions_produce_the_reference_acceleration() {
         let x = V6::new(0.3, -0.2, 1.1, 0.05, -0.04, 0.1);
         let t = V6::new(0.1, 0.05, -0.1, 0.1, -0.05, 0.2);
         let accel = V6::new(0.5, -0.3, 0.2, 0.4, 0.1, -0.2);
-        let mut s = sample(0.0, x, t);
-        s.twist_rate = accel;
+        let s = next_sample(&robot, x, t, accel, ct.period());
         let out = ct.step(&input(x, t, &[s], V8::repeat(150.0))).unwrap();
+        let e = ct.report().unwrap().pose_error;
+        assert!(e.norm() < 1e-9, "{method}: pose error {e} with the state on the reference");
         assert_eq!(out.status, SolveStatus::Optimal, "{method}");
         assert!(out.wrench_error < 1e-6, "{method}: {}", out.wrench_error);
         let tdot = robot.forward_dynamics(&x, &t, &out.tensions, &V6::zeros()).unwrap();
         assert!((tdot - accel).norm() < 1e-6, "{method}: {tdot} vs {accel}");
         assert!(ct.report().unwrap().feasible);
+        // The feedforward twist is the model's prediction at time + dt, the reference's.
+        assert!((out.predicted_twist - s.twist).norm() < 1e-6, "{method}");
     }
 }
 

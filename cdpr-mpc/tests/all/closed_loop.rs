@@ -4,7 +4,9 @@
 use crate::common::*;
 use cdpr_kinematics::trajectory::TrajectorySample;
 use cdpr_model::Robot;
-use cdpr_mpc::{Controller, ControllerInput, ControllerOutput, Mpc, MpcSettings, SolveStatus};
+use cdpr_mpc::{
+    Controller, ControllerInput, ControllerOutput, Mpc, MpcSettings, Regularisation, SolveStatus,
+};
 use cdpr_qp::{Feasibility, FeasibilityResult};
 
 /// Runs `steps` sampling periods tracking `reference(time)`; returns the commands and the
@@ -44,7 +46,9 @@ fn run(
 #[test]
 fn hover_balances_gravity_and_stays_put() {
     let robot = hrpcable();
-    let mut mpc = Mpc::new(robot.clone(), MpcSettings::paper()).unwrap();
+    let mut mpc =
+        Mpc::new(robot.clone(), MpcSettings::paper().regularisation(Regularisation::Paper))
+            .unwrap();
     let x0 = pose(0.0, 0.0, 1.0);
     let (outs, x, t) = run(&mut mpc, &robot, x0, V8::repeat(150.0), 300, |_| x0);
     let tau = outs.last().unwrap().tensions;
@@ -71,8 +75,11 @@ fn larger_tension_step_weight_gives_smaller_steps() {
     let x0 = pose(0.0, 0.0, 1.0);
     let target = pose(0.05, 0.0, 1.05);
     let max_step = |k_du: f64| {
-        let mut mpc =
-            Mpc::new(robot.clone(), MpcSettings::paper().tension_step_weight(k_du)).unwrap();
+        let mut mpc = Mpc::new(
+            robot.clone(),
+            MpcSettings::paper().regularisation(Regularisation::Paper).tension_step_weight(k_du),
+        )
+        .unwrap();
         // Settle at x0 first, then jump the reference.
         let (settle, _, _) = run(&mut mpc, &robot, x0, V8::repeat(150.0), 200, |_| x0);
         let tau_settled = settle.last().unwrap().tensions;
@@ -106,7 +113,9 @@ fn unreachable_reference_keeps_tensions_within_limits() {
     let result = feas.check(w.as_slice(), (-g).as_slice(), &[100.0; 8], &[260.0; 8]).unwrap();
     assert!(matches!(result, FeasibilityResult::Infeasible(_)), "the target should be infeasible");
 
-    let mut mpc = Mpc::new(robot.clone(), MpcSettings::paper()).unwrap();
+    let mut mpc =
+        Mpc::new(robot.clone(), MpcSettings::paper().regularisation(Regularisation::Paper))
+            .unwrap();
     let x0 = pose(0.0, 0.0, 1.0);
     let (outs, x, _) = run(&mut mpc, &robot, x0, V8::repeat(150.0), 300, |time| {
         // Move to the target in 1 s, then hold it.
@@ -130,7 +139,9 @@ fn unreachable_reference_keeps_tensions_within_limits() {
 fn unreachable_reference_gives_the_best_feasible_tensions() {
     let robot = hrpcable_limits(100.0, 260.0);
     for target in [pose(0.0, 0.0, 1.5), pose(-1.5, 0.0, 1.5)] {
-        let mut mpc = Mpc::new(robot.clone(), MpcSettings::paper()).unwrap();
+        let mut mpc =
+            Mpc::new(robot.clone(), MpcSettings::paper().regularisation(Regularisation::Paper))
+                .unwrap();
         let reference = hold(target, 6);
         let tau_prev = V8::repeat(200.0);
         let out = mpc.solve_step(&target, &V6::zeros(), &reference, &tau_prev).unwrap();

@@ -2,7 +2,7 @@
 
 use crate::common::*;
 use cdpr_mpc::prediction::{HorizonCoefficients, Linearisation};
-use cdpr_mpc::{Controller, Mpc, MpcSettings};
+use cdpr_mpc::{Controller, Mpc, MpcSettings, Regularisation};
 use nalgebra::{DMatrix, DVector};
 
 fn random_state(rng: &mut Rng) -> (V6, V6) {
@@ -65,7 +65,10 @@ fn check_qp_data(hp: usize, hc: usize, per_step: bool, seed: u64) {
     let mut rng = Rng::new(seed);
     let (x, t) = random_state(&mut rng);
     let dt = 0.01;
-    let mut settings = MpcSettings::<6, 8>::paper().horizons(hp, hc).sampling_time(dt);
+    let mut settings = MpcSettings::<6, 8>::paper()
+        .regularisation(Regularisation::Paper)
+        .horizons(hp, hc)
+        .sampling_time(dt);
     let ky = if per_step {
         let steps: Vec<(V6, V6)> =
             (0..hp).map(|_| (rng.v6([1e6; 6], [5e7; 6]), rng.v6([1e-4; 6], [1e-2; 6]))).collect();
@@ -138,7 +141,8 @@ fn hessian_and_gradient_match_dense_paper_formulas() {
 fn inactive_limits_give_the_unconstrained_minimiser() {
     let robot = hrpcable_limits(0.0, 2000.0);
     for &(hp, hc) in &[(6, 3), (6, 6), (20, 5)] {
-        let settings = MpcSettings::<6, 8>::paper().horizons(hp, hc);
+        let settings =
+            MpcSettings::<6, 8>::paper().regularisation(Regularisation::Paper).horizons(hp, hc);
         let mut mpc = Mpc::new(robot.clone(), settings).unwrap();
         let x = pose(0.1, -0.05, 1.1);
         let t = V6::new(0.02, -0.01, 0.0, 0.0, 0.01, 0.0);

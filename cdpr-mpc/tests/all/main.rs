@@ -7,4 +7,5 @@ mod common;
 mod baseline;
 mod closed_loop;
 mod condensing;
+mod regularisation;
 mod safety;
