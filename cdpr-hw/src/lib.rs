@@ -32,7 +32,7 @@
 //!
 //! Modules: [`hardware`] (traits, CiA-402 mapping, clocks), [`limits`] (decorators),
 //! [`tension`] (the PI loop and its tuning), [`estimator`] (FK from the encoders),
-//! [`supervisor`] (checks and the safe state), [`runner`] (the loop and its ticks),
+//! [`supervisor`] (checks, the monitoring of the stop), [`safe_stop`] (the stop after a trip), [`runner`] (the loop and its ticks),
 //! [`observe`] (statistics, records, the threaded CSV log), [`log`] (records and the CSV
 //! format), [`mod@run`] (a whole run on a machine), [`controllers`] (a constant-tension
 //! controller for bring-up).
@@ -47,6 +47,7 @@ pub mod log;
 pub mod observe;
 pub mod run;
 pub mod runner;
+pub mod safe_stop;
 pub mod supervisor;
 pub mod tension;
 
@@ -67,5 +68,6 @@ pub use run::{Observers, RunSettings, run};
 pub use runner::{
     CommandCheck, ControlStep, RunMode, Runner, RunnerSettings, Tick, TimingStats, pose_error,
 };
+pub use safe_stop::{SafeStop, SafeStopSettings, StopMode};
 pub use supervisor::{Signal, Supervisor, SupervisorSettings, Trip, TripReason};
 pub use tension::{TensionLoop, TensionLoopSettings};

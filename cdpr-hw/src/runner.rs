@@ -43,7 +43,8 @@ use crate::estimator::{Estimate, EstimatorSettings, PoseEstimator};
 use crate::hardware::{Backend, Clock, TensionReading};
 use crate::log::Record;
 use crate::observe::Observer;
-use crate::supervisor::{Supervisor, SupervisorSettings};
+use crate::safe_stop::{SafeStop, SafeStopSettings, StopMode};
+use crate::supervisor::{Supervisor, SupervisorSettings, TripReason};
 use crate::tension::{TensionLoop, TensionLoopSettings};
 
 /// How the runner paces its ticks.
@@ -70,6 +71,8 @@ pub struct RunnerSettings {
     pub mode: RunMode,
     /// Log every this many ticks (default 1: every tick).
     pub log_every: usize,
+    /// The safe stop after a trip.
+    pub safe_stop: SafeStopSettings,
 }
 
 impl Default for RunnerSettings {
@@ -80,6 +83,7 @@ impl Default for RunnerSettings {
             supervisor: SupervisorSettings::default(),
             mode: RunMode::Simulation,
             log_every: 1,
+            safe_stop: SafeStopSettings::default(),
         }
     }
 }
@@ -108,6 +112,11 @@ impl RunnerSettings {
     /// Logs every `ticks` ticks (at least 1).
     pub fn log_every(mut self, ticks: usize) -> Self {
         self.log_every = ticks;
+        self
+    }
+    /// Sets the safe stop after a trip.
+    pub fn safe_stop(mut self, safe_stop: SafeStopSettings) -> Self {
+        self.safe_stop = safe_stop;
         self
     }
 }
@@ -230,6 +239,57 @@ pub fn pose_error<const N: usize, const M: usize>(
     (translation, orientation)
 }
 
+/// The following error between two poses: the largest distance between a cable
+/// attachment point on the platform at `a` and at `b` (m), which weighs a rotation by the
+/// platform's own size.
+pub fn following_error<const N: usize, const M: usize>(
+    robot: &Robot<N, M>,
+    a: &SVector<f64, N>,
+    b: &SVector<f64, N>,
+) -> f64 {
+    let fa = robot.frame(a);
+    let fb = robot.frame(b);
+    robot.attachments().iter().fold(0.0f64, |worst, p| {
+        let d = (fa.position + fa.rotation * p) - (fb.position + fb.rotation * p);
+        let d = d.norm();
+        if d.is_nan() { f64::NAN } else { worst.max(d) }
+    })
+}
+
+/// Whether the pose estimate can still be trusted after a trip for `reason` (the encoders
+/// and the forward kinematics were not the fault).
+fn estimate_trusted(reason: &TripReason) -> bool {
+    use crate::supervisor::Signal;
+    !matches!(
+        reason,
+        TripReason::EncoderJump { .. }
+            | TripReason::FkNotConverged { .. }
+            | TripReason::NonFinite {
+                signal: Signal::MotorPosition
+                    | Signal::MotorVelocity
+                    | Signal::EstimatedPose
+                    | Signal::EstimatedTwist,
+                ..
+            }
+    )
+}
+
+/// The default following-error limit: a fifth of the smallest extent of the box of the
+/// cable anchors (the frame), at least a millimetre.
+pub fn default_following_error_limit<const N: usize, const M: usize>(robot: &Robot<N, M>) -> f64 {
+    let anchors = robot.anchors();
+    let mut lo = nalgebra::Vector3::repeat(f64::INFINITY);
+    let mut hi = nalgebra::Vector3::repeat(f64::NEG_INFINITY);
+    for a in anchors.iter() {
+        lo = lo.inf(a);
+        hi = hi.sup(a);
+    }
+    let extent = hi - lo;
+    // A planar robot's frame is flat: its smallest extent is in the plane.
+    let smallest = extent.iter().copied().filter(|e| *e > 1e-9).fold(f64::INFINITY, f64::min);
+    if smallest.is_finite() { (0.2 * smallest).max(1e-3) } else { f64::INFINITY }
+}
+
 /// Wake-up latency, period jitter and overruns of real-time mode.
 #[derive(Debug, Clone, Copy, Default)]
 struct Pacing {
@@ -287,6 +347,15 @@ pub struct Runner<const N: usize, const M: usize> {
     last_iterations: usize,
     last_controller_time: f64,
     pacing: Pacing,
+    stop: SafeStop<N, M>,
+    /// The last estimate that passed the supervisor's checks: where a stop starts from.
+    last_valid_pose: SVector<f64, N>,
+    last_valid_twist: SVector<f64, N>,
+    /// The motor commands of the previous tick.
+    last_motor_commands: SVector<f64, M>,
+    following_error_limit: f64,
+    standstill_speed: f64,
+    drives_disabled: bool,
 }
 
 impl<const N: usize, const M: usize> core::fmt::Debug for Runner<N, M> {
@@ -322,6 +391,22 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         let supervisor =
             Supervisor::new(settings.supervisor, *robot.tension_min(), *robot.tension_max())?;
         let estimator = PoseEstimator::new(&robot, &settings.estimator);
+        let stop = SafeStop::new(settings.safe_stop, 1.0 / period)?;
+        let following_error_limit = match settings.supervisor.following_error_limit {
+            Some(limit) => {
+                if limit.is_nan() || limit <= 0.0 {
+                    return Err(HwError::InvalidSetting {
+                        field: "supervisor.following_error_limit",
+                        value: limit,
+                        reason: "must be positive",
+                    });
+                }
+                limit
+            }
+            None => default_following_error_limit(&robot),
+        };
+        // An axis slower than a hundredth of its speed limit is at standstill.
+        let standstill_speed = tension.speed_limit() / 100.0;
         let zero = TrajectorySample {
             time: 0.0,
             pose: SVector::zeros(),
@@ -343,9 +428,31 @@ impl<const N: usize, const M: usize> Runner<N, M> {
             last_iterations: 0,
             last_controller_time: 0.0,
             pacing: Pacing::default(),
+            stop,
+            last_valid_pose: SVector::zeros(),
+            last_valid_twist: SVector::zeros(),
+            last_motor_commands: SVector::zeros(),
+            following_error_limit,
+            standstill_speed,
+            drives_disabled: false,
             robot,
             settings,
         })
+    }
+
+    /// The safe stop (its deceleration, the stop in progress).
+    pub fn safe_stop(&self) -> &SafeStop<N, M> {
+        &self.stop
+    }
+
+    /// The following-error limit in force (m).
+    pub fn following_error_limit(&self) -> f64 {
+        self.following_error_limit
+    }
+
+    /// Whether the supervisor escalated a failed stop and the drives were disabled.
+    pub fn drives_disabled(&self) -> bool {
+        self.drives_disabled
     }
 
     /// The settings.
@@ -409,6 +516,8 @@ impl<const N: usize, const M: usize> Runner<N, M> {
     pub fn reset_supervisor(&mut self) {
         self.supervisor.reset();
         self.tension.reset();
+        self.stop.clear();
+        self.drives_disabled = false;
         self.predicted_twist = SVector::zeros();
     }
 
@@ -428,6 +537,9 @@ impl<const N: usize, const M: usize> Runner<N, M> {
             return Err(HwError::Homing { cable, reason: "no valid tension" });
         }
         self.estimator.calibrate(&self.robot, home_pose, &drives.position, &tensions.tensions)?;
+        self.stop.prepare(&self.robot, home_pose);
+        self.last_valid_pose = *home_pose;
+        self.last_valid_twist = SVector::zeros();
         self.desired_tensions = self.supervisor.clamp(&tensions.tensions);
         self.commanded_tensions = self.desired_tensions;
         self.pacing.origin = clock.now();
@@ -471,6 +583,15 @@ impl<const N: usize, const M: usize> Runner<N, M> {
             &reading.tensions,
         );
         running = running && self.supervisor.check_estimate(t, &estimate);
+        if running {
+            let desired = reference.sample(t).pose;
+            let error = following_error(&self.robot, &estimate.pose, &desired);
+            running = self.supervisor.check_following_error(t, error, self.following_error_limit);
+        }
+        if running {
+            self.last_valid_pose = estimate.pose;
+            self.last_valid_twist = estimate.twist;
+        }
 
         let control = (running && self.tick.is_multiple_of(self.controller_ratio as u64))
             .then(|| self.control(t, &estimate, &reading, controller, reference, clock));
@@ -479,10 +600,19 @@ impl<const N: usize, const M: usize> Runner<N, M> {
             self.supervisor.deadline(t, missed);
         }
 
-        let commands = self.tension_loop(&estimate, &reading);
+        let commands = if self.supervisor.is_tripped() {
+            self.stop_tick(t, &estimate, &drives, &reading)
+        } else {
+            self.tension_loop(&estimate, &reading)
+        };
 
         let commands = self.supervisor.gate_motor_commands(t, &commands);
+        if self.supervisor.is_escalated() && !self.drives_disabled {
+            backend.disable();
+            self.drives_disabled = true;
+        }
         backend.command_velocity(&commands);
+        self.last_motor_commands = commands;
 
         if realtime {
             let overrun = self.pacing.overran(clock, start, self.period);
@@ -558,24 +688,120 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         }
     }
 
-    /// The tension loop's motor velocities; zero, with its integrators cleared, once
-    /// tripped.
+    /// One tick of the safe stop after a trip ([`crate::safe_stop`]): begins it on the
+    /// first tripped tick, gives its motor commands, and lets the supervisor escalate a
+    /// stop that fails.
+    fn stop_tick(
+        &mut self,
+        t: f64,
+        estimate: &Estimate<N, M>,
+        drives: &crate::hardware::DriveFeedback<M>,
+        reading: &TensionReading<M>,
+    ) -> SVector<f64, M> {
+        if !self.stop.is_active() {
+            let mode = self
+                .supervisor
+                .trip()
+                .map_or(StopMode::Ramp, |trip| StopMode::for_trip(&trip.reason));
+            self.stop.begin(
+                &self.robot,
+                mode,
+                t,
+                &self.last_valid_pose,
+                &self.last_valid_twist,
+                &self.last_motor_commands,
+            );
+        }
+        // A controlled stop needs its sensors: without them, the ramp from here on.
+        let sensors_valid = reading.valid.iter().all(|&v| v)
+            && reading.tensions.iter().all(|v| v.is_finite())
+            && estimate.converged()
+            && estimate.residual <= self.supervisor.settings().fk_residual_limit
+            && estimate.pose.iter().chain(estimate.twist.iter()).all(|v| v.is_finite())
+            && drives.fault().is_none();
+        if self.stop.mode() == Some(StopMode::Controlled) && !sensors_valid {
+            self.stop.fall_back_to_ramp(t, &self.last_motor_commands);
+        }
+        let start = self.stop.start_time().unwrap_or(t);
+        let duration = self.stop.duration().unwrap_or(0.0);
+        // Monitoring: standstill after the planned stop (with the drives' own settling,
+        // a tenth of the stop or ten ticks, whichever is longer).
+        let settle = (0.1 * duration).max(10.0 * self.period);
+        if t > start + duration + settle
+            && let Some(axis) = (0..M).find(|&i| drives.velocity[i].abs() > self.standstill_speed)
+        {
+            let velocity = drives.velocity[axis];
+            self.supervisor.escalate(t, TripReason::StandstillLost { axis, velocity });
+        }
+        match self.stop.mode() {
+            Some(StopMode::Controlled) => {
+                if let Some(r) = self.stop.reference(t) {
+                    let error = following_error(&self.robot, &estimate.pose, &r.pose);
+                    if error > self.following_error_limit {
+                        self.supervisor.escalate(t, TripReason::FollowingError { error });
+                    }
+                }
+                let (lo, hi) = (self.robot.tension_min(), self.robot.tension_max());
+                if let Some(cable) = (0..M).find(|&i| {
+                    let v = reading.tensions[i];
+                    v < 0.5 * lo[i] || v > 1.25 * hi[i]
+                }) {
+                    let tension = reading.tensions[cable];
+                    self.supervisor.escalate(t, TripReason::TensionOutOfRange { cable, tension });
+                }
+                match self.stop.controlled_tensions(&self.robot, t, &estimate.pose, &estimate.twist)
+                {
+                    Some((tensions, twist)) => {
+                        self.desired_tensions = tensions;
+                        self.predicted_twist = twist;
+                        self.tension.update(
+                            &self.desired_tensions,
+                            &reading.tensions,
+                            &estimate.wrench_matrix,
+                            &self.predicted_twist,
+                        )
+                    }
+                    None => {
+                        self.stop.fall_back_to_ramp(t, &self.last_motor_commands);
+                        self.tension.reset();
+                        self.stop.ramp_commands(t)
+                    }
+                }
+            }
+            _ => {
+                self.tension.reset();
+                // The ramp along the platform's motion: while the encoders and the
+                // estimate can be trusted (a lost pin, a drive fault), each winch follows
+                // the inverse kinematics of the decelerating stop twist at the current
+                // pose, so that no cable is stretched by a stale direction; otherwise every
+                // command at the trip is scaled down by the same factor.
+                let trusted =
+                    self.supervisor.trip().is_some_and(|trip| estimate_trusted(&trip.reason))
+                        && estimate.converged()
+                        && estimate.residual <= self.supervisor.settings().fk_residual_limit
+                        && estimate.pose.iter().all(|v| v.is_finite());
+                match self.stop.reference(t) {
+                    Some(r) if trusted => {
+                        self.tension.feedforward(&estimate.wrench_matrix, &r.twist)
+                    }
+                    _ => self.stop.ramp_commands(t),
+                }
+            }
+        }
+    }
+
+    /// The tension loop's motor velocities while running.
     fn tension_loop(
         &mut self,
         estimate: &Estimate<N, M>,
         reading: &TensionReading<M>,
     ) -> SVector<f64, M> {
-        if self.supervisor.is_tripped() {
-            self.tension.reset();
-            SVector::zeros()
-        } else {
-            self.tension.update(
-                &self.desired_tensions,
-                &reading.tensions,
-                &estimate.wrench_matrix,
-                &self.predicted_twist,
-            )
-        }
+        self.tension.update(
+            &self.desired_tensions,
+            &reading.tensions,
+            &estimate.wrench_matrix,
+            &self.predicted_twist,
+        )
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -23,16 +23,23 @@
 //!    repeated controller errors trip ([`TripReason::ControllerFailed`]);
 //! 10. too many consecutive missed deadlines ([`TripReason::MissedDeadlines`]).
 //!
-//! # Safe state: zero motor velocity hold
+//! 11. a following error: the largest distance between a cable attachment point at the
+//!     estimated pose and at the desired pose above
+//!     [`SupervisorSettings::following_error_limit`] ([`TripReason::FollowingError`]): a
+//!     platform half a metre off its path is a fault long before a tension leaves its range.
 //!
-//! Once tripped, the runner sends zero velocity to every drive (the acceleration limiter
-//! ramps it down), stops calling the controller and clears the tension loop's integrators,
-//! until an explicit [`Supervisor::reset`]. Why zero velocity rather than holding the last
-//! safe tensions: holding tensions needs the load pins and the tension loop, which are
-//! exactly what several faults take away (a lost or stuck pin, a slack cable, a bad
-//! estimate); a fully constrained robot whose winches stop is held by its stiff cables at
-//! the current pose with the current tensions (the pretension stays), without any
-//! measurement. It is also what the drives' brakes do on an emergency stop.
+//! # After a trip: the safe stop, still supervised
+//!
+//! Once tripped, the runner stops calling the controller and brings the platform to rest
+//! with the [safe stop](crate::safe_stop) (a controlled stop with the tension loop while
+//! the load pins and the estimate are valid, a coordinated ramp of all winches otherwise),
+//! then holds it with the drives enabled, until an explicit [`Supervisor::reset`]. The
+//! supervisor keeps watching ([`Supervisor::escalate`], called by the runner): a platform
+//! still moving after the planned stop ([`TripReason::StandstillLost`]), a following error
+//! from the stop trajectory, or a measured tension outside
+//! `[tau_min / 2, 1.25 tau_max]` during a controlled stop escalates to a drive disable, the
+//! last resort (the drives' brakes). Stopping the winches at once, the former safe state,
+//! hands the platform's kinetic energy to the stiff cables: 1.5 kN on a 400 N robot.
 
 use nalgebra::SVector;
 
@@ -63,6 +70,10 @@ pub struct SupervisorSettings {
     pub command_tolerance: f64,
     /// Whether a clamped command trips (default: clamp and count only).
     pub trip_on_command_clamp: bool,
+    /// Largest following error (m): the distance of a cable attachment point between the
+    /// estimated and the desired pose. `None`: a fifth of the smallest extent of the box
+    /// of the cable anchors (set by the runner from its model); infinite: no check.
+    pub following_error_limit: Option<f64>,
 }
 
 impl Default for SupervisorSettings {
@@ -80,6 +91,7 @@ impl Default for SupervisorSettings {
             encoder_jump_tolerance: 0.05,
             command_tolerance: 1e-6,
             trip_on_command_clamp: false,
+            following_error_limit: None,
         }
     }
 }
@@ -128,6 +140,11 @@ impl SupervisorSettings {
     /// Sets whether a clamped command trips.
     pub fn trip_on_command_clamp(mut self, trip: bool) -> Self {
         self.trip_on_command_clamp = trip;
+        self
+    }
+    /// Sets the largest following error (m; `None`: from the model).
+    pub fn following_error_limit(mut self, limit: Option<f64>) -> Self {
+        self.following_error_limit = limit;
         self
     }
 }
@@ -225,6 +242,20 @@ pub enum TripReason {
         /// Consecutive misses.
         consecutive: u32,
     },
+    /// The platform left its desired pose (or, during a stop, the stop trajectory) by
+    /// more than the following-error limit.
+    FollowingError {
+        /// The largest attachment point displacement (m).
+        error: f64,
+    },
+    /// A stopped platform still moves: an axis above the standstill speed after the
+    /// planned stop (escalation only).
+    StandstillLost {
+        /// Axis.
+        axis: usize,
+        /// Its speed (rad/s at the motor).
+        velocity: f64,
+    },
 }
 
 impl TripReason {
@@ -242,6 +273,8 @@ impl TripReason {
             TripReason::CommandOutOfLimits { .. } => "command_out_of_limits",
             TripReason::ControllerFailed { .. } => "controller_failed",
             TripReason::MissedDeadlines { .. } => "missed_deadlines",
+            TripReason::FollowingError { .. } => "following_error",
+            TripReason::StandstillLost { .. } => "standstill_lost",
         }
     }
 }
@@ -262,6 +295,7 @@ pub struct Supervisor<const M: usize> {
     tension_min: SVector<f64, M>,
     tension_max: SVector<f64, M>,
     trip: Option<Trip>,
+    escalation: Option<Trip>,
     last_feedback: Option<(SVector<f64, M>, SVector<f64, M>)>,
     last_sequence: u64,
     last_values: SVector<f64, M>,
@@ -308,6 +342,7 @@ impl<const M: usize> Supervisor<M> {
             tension_min,
             tension_max,
             trip: None,
+            escalation: None,
             last_feedback: None,
             last_sequence: 0,
             last_values: SVector::repeat(f64::NAN),
@@ -352,9 +387,39 @@ impl<const M: usize> Supervisor<M> {
         false
     }
 
+    /// The escalation of a failed stop to a drive disable, if any.
+    pub fn escalation(&self) -> Option<Trip> {
+        self.escalation
+    }
+
+    /// Whether the stop failed and the drives must be disabled.
+    pub fn is_escalated(&self) -> bool {
+        self.escalation.is_some()
+    }
+
+    /// Escalates a tripped run to a drive disable with `reason` (the first is kept).
+    pub fn escalate(&mut self, time: f64, reason: TripReason) {
+        if self.trip.is_none() {
+            self.trip = Some(Trip { time, reason });
+        }
+        if self.escalation.is_none() {
+            self.escalation = Some(Trip { time, reason });
+        }
+    }
+
+    /// Check 11: trips when the following error `error` (m) exceeds `limit`. Returns
+    /// whether still running.
+    pub fn check_following_error(&mut self, time: f64, error: f64, limit: f64) -> bool {
+        if error.is_nan() || error > limit {
+            return self.trip_now(time, TripReason::FollowingError { error });
+        }
+        true
+    }
+
     /// Explicit reset: back to running, all history cleared.
     pub fn reset(&mut self) {
         self.trip = None;
+        self.escalation = None;
         self.last_feedback = None;
         self.last_values = SVector::repeat(f64::NAN);
         self.repeats = [0; M];
@@ -522,8 +587,9 @@ impl<const M: usize> Supervisor<M> {
         true
     }
 
-    /// The motor commands that may go out: `commands` while running and finite (a
-    /// non-finite one trips), zero once tripped.
+    /// The motor commands that may go out: `commands` while finite (a non-finite one
+    /// trips; the runner's commands after a trip are the safe stop's), zero once escalated
+    /// or when non-finite.
     pub fn gate_motor_commands(
         &mut self,
         time: f64,
@@ -531,8 +597,9 @@ impl<const M: usize> Supervisor<M> {
     ) -> SVector<f64, M> {
         if let Some(index) = (0..M).find(|&i| !commands[i].is_finite()) {
             self.trip_now(time, TripReason::NonFinite { signal: Signal::MotorCommand, index });
+            return SVector::zeros();
         }
-        if self.is_tripped() { SVector::zeros() } else { *commands }
+        if self.is_escalated() { SVector::zeros() } else { *commands }
     }
 }
 
@@ -726,6 +793,14 @@ mod tests {
             s.trip().unwrap().reason,
             TripReason::NonFinite { signal: Signal::CommandedTension, index: 0 }
         ));
+        // Tripped, the safe stop's commands go out; escalated, nothing does.
+        assert_eq!(
+            s.gate_motor_commands(0.0, &SVector::from([1.0, 2.0])),
+            SVector::from([1.0, 2.0])
+        );
+        s.escalate(0.1, TripReason::StandstillLost { axis: 0, velocity: 3.0 });
+        assert_eq!(s.escalation().unwrap().time, 0.1);
+        assert_eq!(s.trip().unwrap().reason.name(), "non_finite", "the first reason is kept");
         assert_eq!(
             s.gate_motor_commands(0.0, &SVector::from([1.0, 2.0])),
             SVector::<f64, 2>::zeros()

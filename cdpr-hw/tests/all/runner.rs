@@ -114,8 +114,13 @@ fn a_failure_applies_the_safe_hold_at_once_and_the_third_in_a_row_trips() {
     assert_eq!(s.records[5].desired_tensions, base());
     assert_eq!(s.records[15].desired_tensions, hold);
     assert_eq!(s.records[25].desired_tensions, hold);
-    // Once tripped, zero velocity goes out whatever the set-point.
-    assert!(s.records[31..].iter().all(|r| r.motor_commands == T::zeros()));
+    // Once tripped, the controlled stop from rest holds the pose with the tension loop:
+    // the controller's set-point is no longer applied, the drives stay enabled and within
+    // their speed limit, and nothing escalates.
+    assert!(s.records[31..].iter().all(|r| r.desired_tensions != hold));
+    assert!(s.records[31..].iter().all(|r| r.motor_commands.iter().all(|v| v.is_finite())));
+    assert!(!r.drives_disabled());
+    assert_eq!(r.safe_stop().mode(), Some(cdpr_hw::StopMode::Controlled));
 }
 
 #[test]

@@ -16,7 +16,8 @@ fn run_with(backend: &mut Ideal, duration: f64) -> (Runner<6, 8>, Recorder<6, 8>
     (r, records)
 }
 
-/// From the trip on: the reason logged, zero velocity sent, no controller step.
+/// From the trip on: the reason logged, no controller step, and the safe stop's
+/// coordinated ramp from rest: (numerically) zero velocity sent.
 fn check_safe_state(records: &Recorder<6, 8>, commands: &[T], at: f64, reason: TripReason) {
     let k = records.records().iter().position(|r| r.trip.is_some()).unwrap();
     assert!(
@@ -26,8 +27,8 @@ fn check_safe_state(records: &Recorder<6, 8>, commands: &[T], at: f64, reason: T
     );
     for (j, r) in records.records()[k..].iter().enumerate() {
         assert_eq!(r.trip, Some(reason));
-        assert_eq!(r.motor_commands, T::zeros());
-        assert_eq!(commands[k + j], T::zeros(), "a command reached the drives after the trip");
+        assert!(r.motor_commands.amax() < 1e-6, "{}", r.motor_commands);
+        assert!(commands[k + j].amax() < 1e-6, "a command reached the drives after the trip");
         assert!(!r.controller_update || j == 0);
     }
     assert!(records.records()[..k].iter().all(|r| r.trip.is_none()));
