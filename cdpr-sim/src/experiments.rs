@@ -5,7 +5,9 @@
 
 use cdpr_kinematics::trajectory::Path;
 use cdpr_model::{MotionPattern, Robot, RobotModel};
-use cdpr_mpc::{ComputedTorque, ComputedTorqueSettings, Mpc, MpcSettings};
+use cdpr_mpc::{
+    ComputedTorque, ComputedTorqueSettings, Mpc, MpcSettings, OffsetFree, Regularisation,
+};
 use nalgebra::{Matrix3, SVector, Vector3};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -20,19 +22,38 @@ use crate::simulate::{SimulationSettings, simulate};
 /// Which controller closes the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ControllerKind {
-    /// The paper's MPC.
+    /// The MPC with the default internal-force regularisation.
     Mpc,
+    /// The MPC with the paper's exact cost (`U^T K_U U`).
+    MpcPaper,
+    /// The MPC with the internal-force regularisation and the offset-free option.
+    MpcOffsetFree,
     /// Computed-torque PID followed by a tension distribution and clamping.
     Baseline,
 }
 
 impl ControllerKind {
-    /// `mpc` or `baseline`.
+    /// Every controller, in the order of the tables.
+    pub const ALL: [ControllerKind; 4] = [
+        ControllerKind::Mpc,
+        ControllerKind::MpcPaper,
+        ControllerKind::MpcOffsetFree,
+        ControllerKind::Baseline,
+    ];
+
+    /// `mpc`, `mpc-paper`, `mpc-offset-free` or `baseline`.
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::Mpc => "mpc",
+            ControllerKind::MpcPaper => "mpc-paper",
+            ControllerKind::MpcOffsetFree => "mpc-offset-free",
             ControllerKind::Baseline => "baseline",
         }
+    }
+
+    /// Whether this is one of the MPC variants.
+    pub fn is_mpc(self) -> bool {
+        self != ControllerKind::Baseline
     }
 }
 
@@ -141,6 +162,16 @@ pub struct RunReport {
     pub max_wrench_error: f64,
     /// Whether the safety supervisor tripped, and why.
     pub supervisor_trip: Option<String>,
+    /// Total variation of the commanded tensions per second, summed over the cables
+    /// (`sum_k sum_i |tau_i(k) - tau_i(k-1)| / T`, N/s): how much the commands move; a
+    /// sustained oscillation shows here.
+    pub tension_total_variation_n_per_s: f64,
+    /// Runs that tripped: the highest true tension from the trip to the end (N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_tension_after_trip_n: Option<f64>,
+    /// Runs that tripped: the lowest true tension from the trip to the end (N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_tension_after_trip_n: Option<f64>,
     /// Payload runs: max translation error after the payload is added (mm).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_translation_error_after_payload_mm: Option<f64>,
@@ -185,8 +216,10 @@ pub fn build_path<const N: usize>(
     builder.build().map_err(ScenarioError::Path)
 }
 
-/// MPC settings for any robot: the paper's weights, projected on the pattern's rows.
-fn mpc_settings<const N: usize, const M: usize>(
+/// MPC settings for any robot: the paper's weights, projected on the pattern's rows, with
+/// the regularisation and offset-free option of `kind`.
+pub fn mpc_settings<const N: usize, const M: usize>(
+    kind: ControllerKind,
     pattern: MotionPattern,
     options: &ExperimentSettings,
     scenario: &Scenario,
@@ -205,7 +238,11 @@ fn mpc_settings<const N: usize, const M: usize>(
         let (hp, hc) = (s.prediction_horizon, s.control_horizon);
         s = s.horizons(options.hp.unwrap_or(hp), options.hc.unwrap_or(hc));
     }
-    s
+    match kind {
+        ControllerKind::MpcPaper => s.regularisation(Regularisation::Paper),
+        ControllerKind::MpcOffsetFree => s.offset_free(Some(OffsetFree::default())),
+        _ => s,
+    }
 }
 
 /// Runs one scenario with one controller on a robot with fixed sizes.
@@ -242,8 +279,9 @@ pub fn run_fixed<const N: usize, const M: usize>(
     }
 
     let summary = match controller {
-        ControllerKind::Mpc => {
-            let mut mpc = Mpc::new(robot, mpc_settings::<N, M>(pattern, options, scenario))?;
+        ControllerKind::Mpc | ControllerKind::MpcPaper | ControllerKind::MpcOffsetFree => {
+            let settings = mpc_settings::<N, M>(controller, pattern, options, scenario);
+            let mut mpc = Mpc::new(robot, settings)?;
             simulate(&sim, &path, &mut mpc)?
         }
         ControllerKind::Baseline => {
@@ -267,6 +305,7 @@ pub fn report_of<const N: usize, const M: usize>(
     let est = s.estimated_tracking;
     let payload_time = scenario.payloads.iter().map(|p| p.time).fold(f64::INFINITY, f64::min);
     let after = payload_time.is_finite().then(|| s.tracking_between(payload_time, f64::INFINITY));
+    let after_trip = s.trip.map(|trip| true_tension_extremes_from(s, trip.time));
     RunReport {
         scenario: scenario.name.clone(),
         controller: controller.name().into(),
@@ -289,6 +328,9 @@ pub fn report_of<const N: usize, const M: usize>(
         estimated_max_orientation_error_deg: est.max_orientation * deg,
         max_wrench_error: s.max_wrench_error,
         supervisor_trip: s.trip.as_ref().map(|t| format!("{t:?}")),
+        tension_total_variation_n_per_s: commanded_total_variation(s),
+        peak_tension_after_trip_n: after_trip.map(|(_, hi)| hi),
+        min_tension_after_trip_n: after_trip.map(|(lo, _)| lo),
         max_translation_error_after_payload_mm: after.map(|(t, _)| t.max_translation * mm),
         max_orientation_error_after_payload_deg: after.map(|(t, _)| t.max_orientation * deg),
         estimated_max_translation_error_after_payload_mm: after
@@ -296,6 +338,36 @@ pub fn report_of<const N: usize, const M: usize>(
         estimated_max_orientation_error_after_payload_deg: after
             .map(|(_, e)| e.max_orientation * deg),
     }
+}
+
+/// The total variation per second of the logged commanded tensions, summed over the
+/// cables (N/s); 0 for a run with fewer than two records.
+pub fn commanded_total_variation<const N: usize, const M: usize>(s: &RunSummary<N, M>) -> f64 {
+    let recs = &s.records;
+    let (Some(first), Some(last)) = (recs.first(), recs.last()) else { return 0.0 };
+    let span = last.time - first.time;
+    if span <= 0.0 {
+        return 0.0;
+    }
+    let total: f64 = recs
+        .windows(2)
+        .map(|w| (w[1].commanded_tensions - w[0].commanded_tensions).abs().sum())
+        .filter(|v| v.is_finite())
+        .sum();
+    total / span
+}
+
+/// The lowest and highest true tension over the logged records at or after `time` (N).
+pub fn true_tension_extremes_from<const N: usize, const M: usize>(
+    s: &RunSummary<N, M>,
+    time: f64,
+) -> (f64, f64) {
+    s.records
+        .iter()
+        .filter(|r| r.time >= time)
+        .flat_map(|r| r.true_tensions.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
 }
 
 /// The computed-torque baseline with the improved closed-form tension distribution and

@@ -16,13 +16,24 @@ pub struct MotorSettings {
     pub acceleration_limit: f64,
     /// Speed limit at the motor (rad/s); `None` takes the model's winch limit.
     pub speed_limit: Option<f64>,
+    /// How long a drive in its fault reaction keeps following the master's velocity
+    /// command before it brakes (s): the CiA-402 fault reaction "slow down on the master's
+    /// ramp" of a warning-class fault, which lets the master ramp all winches down
+    /// together. 0: the axis brakes at once (no controller can then stop the platform
+    /// gently; the stiff cables take its energy).
+    pub fault_reaction_time: f64,
 }
 
 impl Default for MotorSettings {
     /// 2 ms lag (a servo velocity loop of ~80 Hz bandwidth), 2e4 rad/s^2 (an AM8061-class
     /// motor with the drum's inertia), the winch's speed limit.
     fn default() -> Self {
-        MotorSettings { time_constant: 2e-3, acceleration_limit: 2e4, speed_limit: None }
+        MotorSettings {
+            time_constant: 2e-3,
+            acceleration_limit: 2e4,
+            speed_limit: None,
+            fault_reaction_time: 5.0,
+        }
     }
 }
 
@@ -40,6 +51,11 @@ impl MotorSettings {
     /// Sets the speed limit at the motor (rad/s); `None` takes the winch's.
     pub fn speed_limit(mut self, limit: Option<f64>) -> Self {
         self.speed_limit = limit;
+        self
+    }
+    /// Sets how long a faulted drive follows the master's command before braking (s).
+    pub fn fault_reaction_time(mut self, seconds: f64) -> Self {
+        self.fault_reaction_time = seconds;
         self
     }
 }
@@ -64,6 +80,10 @@ pub(crate) struct Drives<const M: usize> {
     lag: f64,
     acceleration_limit: f64,
     speed_limit: f64,
+    /// How long a faulted axis keeps following the master's command (s).
+    fault_reaction_time: f64,
+    /// What is left of each axis' fault reaction (s).
+    reaction_left: [f64; M],
 }
 
 impl<const M: usize> Drives<M> {
@@ -81,7 +101,11 @@ impl<const M: usize> Drives<M> {
         let speed_limit =
             positive("plant.motor.speed_limit", motor.speed_limit.unwrap_or(default_speed_limit))?;
         let delay = non_negative("plant.actuation_delay", actuation_delay)?;
+        let fault_reaction_time =
+            non_negative("plant.motor.fault_reaction_time", motor.fault_reaction_time)?;
         Ok(Drives {
+            fault_reaction_time,
+            reaction_left: [0.0; M],
             angle: SVector::zeros(),
             velocity: SVector::zeros(),
             target: SVector::zeros(),
@@ -103,7 +127,17 @@ impl<const M: usize> Drives<M> {
     pub(crate) fn step(&mut self, h: f64) {
         let dv_max = self.acceleration_limit * h;
         for i in 0..M {
-            let target = if self.state[i].is_enabled() { self.target[i] } else { 0.0 };
+            // In its fault reaction the drive still follows the master's (ramping) command
+            // until the reaction time is over; then it brakes.
+            let following = self.state[i].is_enabled()
+                || (self.state[i] == AxisState::FaultReactionActive && self.reaction_left[i] > 0.0);
+            if self.state[i] == AxisState::FaultReactionActive {
+                self.reaction_left[i] -= h;
+                if self.reaction_left[i] <= 0.0 {
+                    self.state[i] = AxisState::Fault;
+                }
+            }
+            let target = if following { self.target[i] } else { 0.0 };
             let dv = ((target - self.velocity[i]) * self.lag).clamp(-dv_max, dv_max);
             self.velocity[i] = (self.velocity[i] + dv).clamp(-self.speed_limit, self.speed_limit);
             self.angle[i] += self.velocity[i] * h;
@@ -142,8 +176,13 @@ impl<const M: usize> Drives<M> {
 
     /// The axis faults with `code` (it brakes to rest).
     pub(crate) fn fault_axis(&mut self, i: usize, code: u16) {
-        self.state[i] = AxisState::Fault;
         self.error_code[i] = code;
+        if self.fault_reaction_time > 0.0 && self.state[i].is_enabled() {
+            self.state[i] = AxisState::FaultReactionActive;
+            self.reaction_left[i] = self.fault_reaction_time;
+        } else {
+            self.state[i] = AxisState::Fault;
+        }
     }
 
     /// Drives every axis to *operation enabled* through the CiA-402 state machine.

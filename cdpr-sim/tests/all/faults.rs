@@ -29,15 +29,23 @@ fn constant() -> ConstantTensions<6, 8> {
     ConstantTensions::new(hold_tensions(&start()), 0.01)
 }
 
-/// After the trip: zero commands, no controller step, the reason logged, and (unless the
-/// fault itself moves it) the platform held where it was.
+/// After the trip: the safe stop's commands (zero for a coordinated ramp from rest), no
+/// controller step, the reason logged, and (unless the fault itself moves it) the platform
+/// held where it was.
 fn check_safe_state(s: &RunSummary<6, 8>, held: bool) {
     let trip = s.trip.unwrap();
     let at = s.records.iter().position(|r| r.trip.is_some()).unwrap();
     assert!((s.records[at].time - trip.time).abs() < 1e-12);
     let pose_at_trip = s.records[at].true_pose;
     for (k, r) in s.records[at..].iter().enumerate() {
-        assert_eq!(r.motor_commands, T::zeros(), "a command went out after the trip at {}", r.time);
+        if s.records[at]
+            .trip
+            .is_some_and(|t| cdpr_hw::StopMode::for_trip(&t) == cdpr_hw::StopMode::Ramp)
+        {
+            // From (nearly) rest: the ramp of the estimate's noise-level twist, well below
+            // the standstill speed of a hundredth of the speed limit.
+            assert!(r.motor_commands.amax() < 0.5, "the ramp from rest moved at {}", r.time);
+        }
         // (A trip found in the controller's own output happens during its step.)
         assert!(k == 0 || !r.controller_update, "the controller ran after the trip");
         assert_eq!(r.trip, Some(trip.reason));
@@ -239,8 +247,11 @@ fn nothing_goes_out_until_an_explicit_reset() {
     runner.start(&mut plant, &mut clock, &start()).unwrap();
     run_with_truth(&mut runner, &mut plant, &mut c, &hover, &mut clock, 0.2, false, &mut records);
     assert_eq!(runner.supervisor().trip().unwrap().reason.name(), "missed_deadlines");
-    // The stall is long over, yet the hold stays.
-    assert_eq!(records.records().last().unwrap().motor_commands, T::zeros());
+    // The stall is long over, yet the hold stays: the controlled stop holds the pose, the
+    // controller does not run.
+    let last = records.records().last().unwrap();
+    assert!(!last.controller_update && last.trip.is_some());
+    assert!(last.motor_commands.amax() < 6.0, "{}", last.motor_commands);
     let tripped_at = runner.supervisor().trip().unwrap().time;
     runner.reset_supervisor();
     run_with_truth(&mut runner, &mut plant, &mut c, &hover, &mut clock, 0.4, false, &mut records);

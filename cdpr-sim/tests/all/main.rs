@@ -10,6 +10,7 @@ mod faults;
 mod limits_proptest;
 mod log;
 mod plant;
+mod safe_stop;
 mod scenario;
 mod stall;
 mod truth;
