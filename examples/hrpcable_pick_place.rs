@@ -32,7 +32,7 @@ struct Args {
     #[arg(long, value_enum, default_value = "all")]
     scenario: ScenarioArg,
     /// Which controller to run.
-    #[arg(long, value_enum, default_value = "both")]
+    #[arg(long, value_enum, default_value = "all")]
     controller: ControllerChoice,
     #[command(flatten)]
     run: RunFlags,

@@ -18,12 +18,18 @@ pub use cdpr_sim::Scenario;
 /// The `--controller` choice of the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ControllerChoice {
-    /// The paper's MPC.
+    /// The MPC (internal-force regularisation, the default).
     Mpc,
+    /// The MPC with the paper's exact cost.
+    MpcPaper,
+    /// The MPC with the offset-free option.
+    MpcOffsetFree,
     /// Computed-torque PID + tension distribution.
     Baseline,
-    /// Both, one after the other.
+    /// `mpc` and `baseline`, one after the other.
     Both,
+    /// Every controller: `mpc`, `mpc-paper`, `mpc-offset-free`, `baseline`.
+    All,
 }
 
 impl ControllerChoice {
@@ -31,8 +37,11 @@ impl ControllerChoice {
     pub fn kinds(self) -> Vec<ControllerKind> {
         match self {
             ControllerChoice::Mpc => vec![ControllerKind::Mpc],
+            ControllerChoice::MpcPaper => vec![ControllerKind::MpcPaper],
+            ControllerChoice::MpcOffsetFree => vec![ControllerKind::MpcOffsetFree],
             ControllerChoice::Baseline => vec![ControllerKind::Baseline],
             ControllerChoice::Both => vec![ControllerKind::Mpc, ControllerKind::Baseline],
+            ControllerChoice::All => ControllerKind::ALL.to_vec(),
         }
     }
 }

@@ -16,7 +16,7 @@ pub fn paper_value(scenario: &str) -> &'static str {
 pub fn table(reports: &[RunReport]) -> String {
     let mut out = String::new();
     out.push_str(&format!(
-        "{:<9} {:<9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>15} {:>15} {:>6} {:>8} {:>8}  {}\n",
+        "{:<9} {:<15} {:>9} {:>9} {:>9} {:>9} {:>9} {:>15} {:>15} {:>6} {:>8} {:>8}  {}\n",
         "scenario",
         "control",
         "max e mm",
@@ -53,7 +53,7 @@ pub fn table(reports: &[RunReport]) -> String {
             ),
         };
         out.push_str(&format!(
-            "{:<9} {:<9} {:>9} {:>9.2} {:>9} {:>9} {:>9} {:>15} {:>15} {:>6} {:>8.1} {:>8.1}  {}\n",
+            "{:<9} {:<15} {:>9} {:>9.2} {:>9} {:>9} {:>9} {:>15} {:>15} {:>6} {:>8.1} {:>8.1}  {}\n",
             r.scenario,
             r.controller,
             e_mm,
