@@ -14,6 +14,43 @@ fn quick_run(scenario: Scenario, controller: ControllerKind) -> (RunReport, RunS
     run_fixed::<6, 8>(&presets::hrpcable(), &scenario, controller, &options).unwrap()
 }
 
+/// The true tensions (what the plant's cables carry) of a run, lowest and highest.
+fn true_tension_range(summary: &RunSummary<6, 8>) -> (f64, f64) {
+    summary
+        .records
+        .iter()
+        .flat_map(|r| r.true_tensions.iter().copied())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+}
+
+/// Issue 15's targets on the quick nominal run: `mpc` and `mpc-offset-free` within 1 mm
+/// and 0.1 deg, the baseline within 2 mm without a trip, and the true tensions of every
+/// MPC run within the limits +- 10 N.
+#[test]
+fn nominal_quick_meets_the_tracking_targets() {
+    for kind in [ControllerKind::Mpc, ControllerKind::MpcOffsetFree] {
+        let (r, summary) = quick_run(Scenario::nominal(), kind);
+        assert!(
+            r.max_translation_error_mm <= 1.0,
+            "{}: {} mm",
+            r.controller,
+            r.max_translation_error_mm
+        );
+        assert!(
+            r.max_orientation_error_deg <= 0.1,
+            "{}: {} deg",
+            r.controller,
+            r.max_orientation_error_deg
+        );
+        let (lo, hi) = true_tension_range(&summary);
+        assert!(lo >= 90.0 && hi <= 410.0, "{}: true tensions {lo}..{hi} N", r.controller);
+        assert!(r.supervisor_trip.is_none());
+    }
+    let (b, _) = quick_run(Scenario::nominal(), ControllerKind::Baseline);
+    assert!(b.max_translation_error_mm <= 2.0, "baseline: {} mm", b.max_translation_error_mm);
+    assert!(b.supervisor_trip.is_none(), "{:?}", b.supervisor_trip);
+}
+
 #[test]
 fn nominal_quick_meets_the_papers_bounds() {
     let (r, _) = quick_run(Scenario::nominal(), ControllerKind::Mpc);
@@ -59,12 +96,45 @@ fn payload_quick_orientation_within_the_papers_bound() {
     assert_eq!(r.limit_violations, 0);
 }
 
+/// The offset-free MPC meets the paper's payload bound, and issue 15's tighter 4 mm /
+/// 0.14 deg. (Plain `mpc` has no integral action: the 11.5 kg it does not know leave a
+/// steady offset, 6.9 mm on the full run, reported as it is.)
 #[test]
-#[ignore = "paper target not met yet: at dt = 10 ms the 11.5 kg the MPC does not know leaves a 7.3 mm steady offset (no integral action; issue 15 adds an offset-free MPC)"]
 fn paper_target_payload_quick_translation_within_the_papers_bound() {
-    let (r, _) = quick_run(Scenario::payload(), ControllerKind::Mpc);
+    let (r, _) = quick_run(Scenario::payload(), ControllerKind::MpcOffsetFree);
     let t = r.max_translation_error_after_payload_mm.unwrap();
-    assert!(t < 6.0, "translation error after the payload {t} mm");
+    let o = r.max_orientation_error_after_payload_deg.unwrap();
+    assert!(t <= 4.0, "translation error after the payload {t} mm");
+    assert!(o <= 0.14, "orientation error after the payload {o} deg");
+    assert_eq!(r.limit_violations, 0);
+}
+
+/// Every MPC variant keeps its commands within 260 N on the reduced run.
+#[test]
+fn reduced_quick_every_mpc_keeps_260_n() {
+    for kind in [ControllerKind::MpcPaper, ControllerKind::MpcOffsetFree] {
+        let (r, _) = quick_run(Scenario::reduced(), kind);
+        assert!(
+            r.commanded_tension_max <= 260.0 + 1e-9,
+            "{}: {}",
+            r.controller,
+            r.commanded_tension_max
+        );
+        assert_eq!(r.limit_violations, 0);
+    }
+}
+
+/// Issue 15's smoothness target on the reduced `mpc` run: the commanded tensions' total
+/// variation at most 60 % of the 672 N/s of the paper's cost before the change.
+#[test]
+#[ignore = "not met: 426 N/s on the full run (63 %), the load pins' noise passed into the commands through z = measured tensions; see the README"]
+fn reduced_quick_commands_vary_less() {
+    let (r, _) = quick_run(Scenario::reduced(), ControllerKind::Mpc);
+    assert!(
+        r.tension_total_variation_n_per_s <= 0.6 * 672.0,
+        "{}",
+        r.tension_total_variation_n_per_s
+    );
 }
 
 #[test]
