@@ -112,7 +112,7 @@ pub struct OffsetFree {
 }
 
 impl Default for OffsetFree {
-    /// `L = 0.1`: a time constant of ten sampling periods.
+    /// [`DEFAULT_OBSERVER_GAIN`].
     fn default() -> Self {
         OffsetFree { gain: DEFAULT_OBSERVER_GAIN }
     }
@@ -132,8 +132,17 @@ impl Default for OffsetFree {
 /// 426, 402 and 372 N/s).
 pub const DEFAULT_INTERNAL_FORCE_WEIGHT: f64 = 0.3;
 
-/// The default observer gain of [`OffsetFree`].
-pub const DEFAULT_OBSERVER_GAIN: f64 = 0.1;
+/// The longest prediction horizon [`MpcSettings::horizon_from_dynamics`] chooses (steps):
+/// near a singular pose `T_h` grows without bound, and the condensing cost with it.
+pub const MAX_DYNAMICS_HORIZON: usize = 100;
+
+/// The default observer gain `L` of [`OffsetFree`]: an estimation time constant of about
+/// `dt / L`, three sampling periods, well inside the horizon the dynamics ask for (nine
+/// periods on HRPCable), so that the prediction carries an up-to-date disturbance over
+/// most of it. Measured on HRPCable's quick payload run with the dynamics horizon (seed
+/// 1): 5.71 mm after the 11.5 kg payload at `L = 0.1`, 4.19 mm at 0.2, 3.39 mm at 0.3,
+/// 2.57 mm at 0.5; the commanded total variation stays within 2 % over that range.
+pub const DEFAULT_OBSERVER_GAIN: f64 = 0.3;
 
 /// Settings of [`crate::Mpc`]. Start from [`MpcSettings::paper`] (6-DOF robots) or
 /// [`MpcSettings::new`], change fields with the builder methods, and let
@@ -251,6 +260,62 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
     pub fn horizons(mut self, prediction: usize, control: usize) -> Self {
         self.prediction_horizon = prediction;
         self.control_horizon = control;
+        self
+    }
+
+    /// The prediction horizon time the robot's dynamics ask for at `pose` (s):
+    ///
+    /// ```text
+    /// T_h = (4 k_du / (k_x b_min^2))^(1/4),     b_min = sigma_min(M(x)^-1 W(x))
+    /// ```
+    ///
+    /// `b_min` is the acceleration one newton of tension gives in the platform's weakest
+    /// direction (mass, inertia and cable geometry), `k_x` the smallest pose weight of the
+    /// first predicted state and `k_du` the tension-step weight. A tension step `du`, held,
+    /// moves the platform by `b du T^2 / 2` in `T`; `T_h` is the time after which that
+    /// displacement's tracking cost `k_x (b du T^2 / 2)^2` equals the step's own cost
+    /// `k_du du^2`. A horizon shorter than `T_h` sees what a tension change costs but
+    /// hardly what it achieves in the weakest direction, and the closed loop there is
+    /// poorly damped or unstable (`docs/mpc.md`, default horizon). HRPCable at its centre:
+    /// 83 ms. `None` when the model cannot be evaluated at `pose` or the weights are zero.
+    pub fn dynamics_horizon_time(
+        &self,
+        robot: &Robot<N, M>,
+        pose: &SVector<f64, N>,
+    ) -> Option<f64> {
+        let (pose_weights, _) = self.state_weights.step(0)?;
+        let k_x = pose_weights.min();
+        let w = robot.wrench_matrix(pose);
+        let mass = robot.mass_matrix(pose);
+        let Some(chol) = mass.cholesky() else { return None };
+        let acceleration = chol.solve(&w);
+        let acceleration_map = nalgebra::DMatrix::<f64>::from_fn(N, M, |r, c| acceleration[(r, c)]);
+        if !acceleration_map.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let b_min = acceleration_map.singular_values().min();
+        let time = (4.0 * self.tension_step_weight / (k_x * b_min * b_min)).powf(0.25);
+        (time.is_finite() && time > 0.0).then_some(time)
+    }
+
+    /// Sets the prediction horizon to cover [`MpcSettings::dynamics_horizon_time`] at
+    /// `pose` with the current sampling time: `hp = max(hc, ceil(T_h / dt))` (HRPCable
+    /// at 10 ms: 9). Left unchanged when `T_h` cannot be evaluated or `K_Y` is given per
+    /// step (its length fixes `hp`). Allocates; at construction.
+    pub fn horizon_from_dynamics(mut self, robot: &Robot<N, M>, pose: &SVector<f64, N>) -> Self {
+        if matches!(self.state_weights, StateWeights::PerStep(_)) || !(self.dt > 0.0) {
+            return self;
+        }
+        if let Some(time) = self.dynamics_horizon_time(robot, pose) {
+            // Rounded up, so that the horizon covers T_h; 1e-9 absorbs the rounding of
+            // an exact multiple of dt.
+            let steps = (time / self.dt - 1e-9).ceil();
+            if steps.is_finite() && steps <= MAX_DYNAMICS_HORIZON as f64 {
+                self.prediction_horizon = (steps as usize).max(self.control_horizon).max(1);
+            } else {
+                self.prediction_horizon = MAX_DYNAMICS_HORIZON.max(self.control_horizon);
+            }
+        }
         self
     }
 

@@ -7,5 +7,6 @@ mod common;
 mod baseline;
 mod closed_loop;
 mod condensing;
+mod horizon;
 mod regularisation;
 mod safety;

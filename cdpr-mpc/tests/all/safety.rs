@@ -3,8 +3,8 @@
 
 use crate::common::*;
 use cdpr_mpc::{
-    ControlError, Controller, ControllerInput, LimitProblem, Mpc, MpcSettings, PreviousTensions,
-    SettingsError, SolveStatus,
+    ControlError, Controller, ControllerInput, LimitProblem, Mpc, MpcSettings, OffsetFree,
+    PreviousTensions, Regularisation, SettingsError, SolveStatus,
 };
 use cdpr_qp::Method;
 use proptest::prelude::*;
@@ -218,15 +218,24 @@ fn invalid_settings_are_typed_errors() {
 /// 1000 closed-loop steps allocate nothing (construction and the first window excluded).
 #[test]
 fn steps_do_not_allocate() {
-    for &(hp, hc, method) in &[
-        (6, 3, Method::ActiveSet),
-        (20, 5, Method::PrimalDualActiveSet),
-        (50, 10, Method::ActiveSet),
+    // The internal-force regularisation (the default), the paper's cost and the
+    // offset-free option's observer.
+    let paper = Regularisation::Paper;
+    let offset_free = Some(OffsetFree::default());
+    for &(hp, hc, method, regularisation, observer) in &[
+        (6, 3, Method::ActiveSet, Regularisation::InternalForce, None),
+        (6, 3, Method::ActiveSet, paper, None),
+        (9, 3, Method::ActiveSet, Regularisation::InternalForce, offset_free),
+        (20, 5, Method::PrimalDualActiveSet, paper, offset_free),
+        (50, 10, Method::ActiveSet, Regularisation::InternalForce, None),
     ] {
         let robot = hrpcable_limits(100.0, 260.0);
-        let mut mpc =
-            Mpc::new(robot.clone(), MpcSettings::paper().horizons(hp, hc).qp_method(method))
-                .unwrap();
+        let settings = MpcSettings::paper()
+            .horizons(hp, hc)
+            .qp_method(method)
+            .regularisation(regularisation)
+            .offset_free(observer);
+        let mut mpc = Mpc::new(robot.clone(), settings).unwrap();
         let mut window = hold(pose(0.0, 0.0, 1.0), hp);
         let (mut x, mut t, mut tau) = (pose(0.0, 0.0, 1.0), V6::zeros(), V8::repeat(150.0));
         let mut worst = 0.0f64;
