@@ -354,7 +354,6 @@ pub struct Runner<const N: usize, const M: usize> {
     /// The motor commands of the previous tick.
     last_motor_commands: SVector<f64, M>,
     following_error_limit: f64,
-    standstill_speed: f64,
     drives_disabled: bool,
 }
 
@@ -405,8 +404,6 @@ impl<const N: usize, const M: usize> Runner<N, M> {
             }
             None => default_following_error_limit(&robot),
         };
-        // An axis slower than a hundredth of its speed limit is at standstill.
-        let standstill_speed = tension.speed_limit() / 100.0;
         let zero = TrajectorySample {
             time: 0.0,
             pose: SVector::zeros(),
@@ -433,7 +430,6 @@ impl<const N: usize, const M: usize> Runner<N, M> {
             last_valid_twist: SVector::zeros(),
             last_motor_commands: SVector::zeros(),
             following_error_limit,
-            standstill_speed,
             drives_disabled: false,
             robot,
             settings,
@@ -711,6 +707,16 @@ impl<const N: usize, const M: usize> Runner<N, M> {
                 &self.last_valid_twist,
                 &self.last_motor_commands,
             );
+            // A faulted drive stops on its own quick-stop ramp whatever it is sent: the
+            // stop lasts at least as long as its ramp.
+            if let Some(TripReason::DriveFault { axis, .. }) =
+                self.supervisor.trip().map(|trip| trip.reason)
+                && axis < M
+            {
+                let own = drives.velocity[axis].abs() / self.stop.drive_quick_stop_deceleration();
+                let planned = self.stop.duration().unwrap_or(0.0);
+                self.stop.set_duration(planned.max(own));
+            }
         }
         // A controlled stop needs its sensors: without them, the ramp from here on.
         let sensors_valid = reading.valid.iter().all(|&v| v)
@@ -724,11 +730,13 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         }
         let start = self.stop.start_time().unwrap_or(t);
         let duration = self.stop.duration().unwrap_or(0.0);
-        // Monitoring: standstill after the planned stop (with the drives' own settling,
-        // a tenth of the stop or ten ticks, whichever is longer).
-        let settle = (0.1 * duration).max(10.0 * self.period);
+        // Monitoring: standstill after the planned stop and the settling of the stop's
+        // position loop (4 / bandwidth: a critically damped loop within 10 % of its
+        // error), or a tenth of the stop if longer.
+        let settle = (0.1 * duration).max(4.0 / self.stop.bandwidth()).max(10.0 * self.period);
         if t > start + duration + settle
-            && let Some(axis) = (0..M).find(|&i| drives.velocity[i].abs() > self.standstill_speed)
+            && let Some(axis) =
+                (0..M).find(|&i| drives.velocity[i].abs() > self.stop.standstill_speed())
         {
             let velocity = drives.velocity[axis];
             self.supervisor.escalate(t, TripReason::StandstillLost { axis, velocity });
@@ -782,7 +790,25 @@ impl<const N: usize, const M: usize> Runner<N, M> {
                         && estimate.pose.iter().all(|v| v.is_finite());
                 match self.stop.reference(t) {
                     Some(r) if trusted => {
-                        self.tension.feedforward(&estimate.wrench_matrix, &r.twist)
+                        let w = &estimate.wrench_matrix;
+                        let mut twist = r.twist;
+                        // A faulted drive runs its own quick-stop ramp: the stop twist is
+                        // corrected along that cable's direction (the smallest change) so
+                        // that its cable rate is the one the faulted drive actually runs,
+                        // and no cable is stretched or slackened by the mismatch.
+                        if let Some(TripReason::DriveFault { axis, .. }) =
+                            self.supervisor.trip().map(|trip| trip.reason)
+                            && axis < M
+                        {
+                            let direction = w.column(axis).into_owned();
+                            let gain = self.tension.feedforward(w, &direction)[axis];
+                            let running = self.tension.feedforward(w, &twist)[axis];
+                            let shift = (drives.velocity[axis] - running) / gain;
+                            if shift.is_finite() {
+                                twist += direction * shift;
+                            }
+                        }
+                        self.tension.feedforward(w, &twist)
                     }
                     _ => self.stop.ramp_commands(t),
                 }

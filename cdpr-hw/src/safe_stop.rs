@@ -8,23 +8,44 @@
 //! from the trip's reason:
 //!
 //! - **controlled stop** ([`StopMode::Controlled`], SS2-like), while the load pins and the
-//!   pose estimate are valid (a controller failure or stall, a following error, a tension
-//!   out of range): a stop trajectory `x_s(tau)` from the state at the trip, with the
+//!   pose estimate are valid (a controller failure or stall, a following error): a stop
+//!   trajectory `x_s(tau)` from the state at the trip, with the
 //!   twist ramped linearly to zero in `T = |t_0| / a`, tracked by a computed-torque law and
 //!   a tension distribution within the limits, with the tension loop active (its
 //!   feedforward from the stop trajectory's twist); at rest the same law holds the pose,
 //!   drives enabled;
 //! - **coordinated ramp** ([`StopMode::Ramp`], SS1-like), when a load pin, an encoder, the
-//!   estimate or a drive cannot be trusted: every winch's velocity command at the trip is
+//!   estimate or a drive cannot be trusted (a measured tension out of range included: a
+//!   tension loop closed on a pin that may be the fault could pull the platform away): every winch's velocity command at the trip is
 //!   scaled by the same factor `1 - tau / T`, so the cable speeds keep the proportions of
 //!   the platform's motion and the platform decelerates along it, never to an instant zero;
 //!   the winches then hold still, drives enabled.
 //!
-//! `a` ([`SafeStop::deceleration`]) comes from the model at the home pose, unless set:
-//! the acceleration whose inertial wrench a quarter of the smallest tension range can make
-//! in the platform's weakest direction, `a = sigma_min(W) min_i(tau_max - tau_min) /
-//! (4 lambda_max(M))`. The supervisor keeps watching the stop
-//! ([`crate::Supervisor::monitor_stop`]) and disables the drives when it fails.
+//! Every number of the stop comes from the model at the home pose, unless set:
+//!
+//! - the deceleration `a` ([`SafeStop::deceleration`], [`model_deceleration`]): the
+//!   acceleration whose inertial wrench a quarter of the smallest tension range can make
+//!   in the platform's weakest direction, `a = sigma_min(W) min_i(tau_max - tau_min) /
+//!   (4 lambda_max(M))`;
+//! - the controlled stop's position-loop bandwidth ([`stop_bandwidth`]): a tenth of the
+//!   slowest elastic mode of the platform on its cables, `omega_e = sqrt(lambda_min(M^-1
+//!   K))` with `K = W diag(EA / l_i) W^T`, and at most a hundredth of the tension loop's
+//!   rate (in rad/s): the stop's computed-torque law uses the rigid model, which is wrong
+//!   near `omega_e`, and must leave the tension loop to settle first;
+//! - the standstill speed at the motor ([`standstill_speed`]): a cable still running at
+//!   `v` when its winch stops loads the cable by about `v sqrt(k m)` (the platform's mass
+//!   `m` on the stiffest cable `k = EA / l`); below a twentieth of the smallest tension
+//!   range the axis counts as at rest;
+//! - a faulted drive's quick-stop deceleration at the motor
+//!   ([`drive_quick_stop_deceleration`]): `a / |dl / dq|`, the platform's deceleration as
+//!   a cable acceleration, turned into motor units. A CiA-402 drive in Fault no longer
+//!   follows the master: it stops its motor on its own quick-stop ramp, then disables.
+//!   The coordinated stop after a drive fault therefore takes the faulted axis' own stop
+//!   time `|q'_f| / a_qs` for all the other winches, so that every cable reaches rest at
+//!   the same instant and the platform decelerates along its motion.
+//!
+//! The supervisor keeps watching the stop (the runner calls
+//! [`crate::Supervisor::escalate`]) and the drives are disabled when it fails.
 
 use cdpr_kinematics::{TdMethod, TensionDistribution};
 use cdpr_model::Robot;
@@ -41,9 +62,17 @@ pub struct SafeStopSettings {
     /// Deceleration of the platform (m/s^2 and rad/s^2, applied to the twist's norm);
     /// `None`: from the model at the home pose (module docs).
     pub deceleration: Option<f64>,
-    /// Bandwidth of the controlled stop's position loop (rad/s); `None`: a hundredth of the
-    /// tension loop's rate in rad/s (10 rad/s at 1 kHz), so that the two loops stay apart.
+    /// Bandwidth of the controlled stop's position loop (rad/s); `None`: from the model
+    /// ([`stop_bandwidth`]).
     pub bandwidth: Option<f64>,
+    /// Motor speed below which an axis is at rest (rad/s); `None`: from the model
+    /// ([`standstill_speed`]).
+    pub standstill_speed: Option<f64>,
+    /// The quick-stop deceleration of a faulted drive at the motor (rad/s^2), the rate its
+    /// own fault reaction stops it at; `None`: from the model
+    /// ([`drive_quick_stop_deceleration`]). Set it to the drives' configured quick-stop
+    /// ramp.
+    pub drive_quick_stop_deceleration: Option<f64>,
 }
 
 impl SafeStopSettings {
@@ -55,6 +84,16 @@ impl SafeStopSettings {
     /// Sets the bandwidth of the controlled stop's position loop (rad/s).
     pub fn bandwidth(mut self, bandwidth: Option<f64>) -> Self {
         self.bandwidth = bandwidth;
+        self
+    }
+    /// Sets the motor speed below which an axis is at rest (rad/s).
+    pub fn standstill_speed(mut self, speed: Option<f64>) -> Self {
+        self.standstill_speed = speed;
+        self
+    }
+    /// Sets the quick-stop deceleration of a faulted drive at the motor (rad/s^2).
+    pub fn drive_quick_stop_deceleration(mut self, deceleration: Option<f64>) -> Self {
+        self.drive_quick_stop_deceleration = deceleration;
         self
     }
 }
@@ -75,6 +114,7 @@ impl StopMode {
         use crate::supervisor::Signal;
         match reason {
             TripReason::DriveFault { .. }
+            | TripReason::TensionOutOfRange { .. }
             | TripReason::TensionSensorLost { .. }
             | TripReason::TensionSensorStuck { .. }
             | TripReason::EncoderJump { .. }
@@ -121,7 +161,10 @@ pub struct StopReference<const N: usize> {
 #[derive(Debug, Clone)]
 pub struct SafeStop<const N: usize, const M: usize> {
     settings: SafeStopSettings,
+    loop_rate: f64,
     deceleration: f64,
+    standstill_speed: f64,
+    drive_quick_stop: f64,
     kp: f64,
     kd: f64,
     td: TensionDistribution<N, M>,
@@ -134,10 +177,18 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
         if let Some(a) = settings.deceleration {
             crate::error::positive("safe_stop.deceleration", a)?;
         }
+        let loop_rate = crate::error::positive("safe_stop.loop_rate", loop_rate)?;
+        // NaN until prepare() derives it from the model.
         let bandwidth = match settings.bandwidth {
             Some(b) => crate::error::positive("safe_stop.bandwidth", b)?,
-            None => loop_rate / 100.0,
+            None => f64::NAN,
         };
+        if let Some(v) = settings.standstill_speed {
+            crate::error::positive("safe_stop.standstill_speed", v)?;
+        }
+        if let Some(a) = settings.drive_quick_stop_deceleration {
+            crate::error::positive("safe_stop.drive_quick_stop_deceleration", a)?;
+        }
         let td = TensionDistribution::new(TdMethod::ClosedForm).map_err(|_| {
             HwError::InvalidSetting {
                 field: "safe_stop",
@@ -147,7 +198,10 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
         })?;
         Ok(SafeStop {
             settings,
+            loop_rate,
             deceleration: settings.deceleration.unwrap_or(f64::NAN),
+            standstill_speed: settings.standstill_speed.unwrap_or(f64::NAN),
+            drive_quick_stop: settings.drive_quick_stop_deceleration.unwrap_or(f64::NAN),
             kp: bandwidth * bandwidth,
             kd: 2.0 * bandwidth,
             td,
@@ -155,18 +209,55 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
         })
     }
 
-    /// Derives the deceleration from the model at `home` unless set (allocates; at
+    /// Derives what is not set from the model at `home` (module docs; allocates, at
     /// start-up).
     pub fn prepare(&mut self, robot: &Robot<N, M>, home: &SVector<f64, N>) {
-        if self.settings.deceleration.is_some() {
-            return;
+        if self.settings.deceleration.is_none() {
+            self.deceleration = model_deceleration(robot, home);
         }
-        self.deceleration = model_deceleration(robot, home);
+        if self.settings.bandwidth.is_none() {
+            let bandwidth = stop_bandwidth(robot, home, self.loop_rate);
+            self.kp = bandwidth * bandwidth;
+            self.kd = 2.0 * bandwidth;
+        }
+        if self.settings.standstill_speed.is_none() {
+            self.standstill_speed = standstill_speed(robot, home);
+        }
+        if self.settings.drive_quick_stop_deceleration.is_none() {
+            self.drive_quick_stop = drive_quick_stop_deceleration(robot, home);
+        }
     }
 
     /// The platform's deceleration of the stop (m/s^2, rad/s^2).
     pub fn deceleration(&self) -> f64 {
         self.deceleration
+    }
+
+    /// The bandwidth of the controlled stop's position loop (rad/s).
+    pub fn bandwidth(&self) -> f64 {
+        self.kp.sqrt()
+    }
+
+    /// The motor speed below which an axis is at rest (rad/s).
+    pub fn standstill_speed(&self) -> f64 {
+        self.standstill_speed
+    }
+
+    /// The quick-stop deceleration of a faulted drive at the motor (rad/s^2).
+    pub fn drive_quick_stop_deceleration(&self) -> f64 {
+        self.drive_quick_stop
+    }
+
+    /// Makes the stop in progress last `duration` from its start (s): after a drive
+    /// fault, the faulted axis' own quick-stop time, so that every winch reaches rest with
+    /// it.
+    pub fn set_duration(&mut self, duration: f64) {
+        if let Some(a) = &mut self.active
+            && duration.is_finite()
+            && duration >= 0.0
+        {
+            a.duration = duration;
+        }
     }
 
     /// Whether a stop is in progress (or holding).
@@ -312,10 +403,130 @@ pub fn model_deceleration<const N: usize, const M: usize>(
     pose: &SVector<f64, N>,
 ) -> f64 {
     let w = robot.wrench_matrix(pose);
-    let sigma = DMatrix::<f64>::from_fn(N, M, |r, c| w[(r, c)]).singular_values().min();
     let mass = robot.mass_matrix(pose);
+    // An SVD of a non-finite matrix does not converge.
+    if !(w.iter().chain(mass.iter()).all(|v| v.is_finite())) {
+        return 1.0;
+    }
+    let sigma = DMatrix::<f64>::from_fn(N, M, |r, c| w[(r, c)]).singular_values().min();
     let lambda = DMatrix::<f64>::from_fn(N, N, |r, c| mass[(r, c)]).symmetric_eigenvalues().max();
     let range = (robot.tension_max() - robot.tension_min()).min();
     let a = sigma * range / (4.0 * lambda);
     if a.is_finite() && a > 0.0 { a } else { 1.0 }
+}
+
+/// The controlled stop's position-loop bandwidth at `pose` (rad/s, module docs): a tenth
+/// of the slowest elastic mode `sqrt(lambda_min(M^-1 K))`, `K = W diag(EA / l_i) W^T`, and
+/// at most a hundredth of the tension loop's rate `loop_rate` (Hz) in rad/s.
+pub fn stop_bandwidth<const N: usize, const M: usize>(
+    robot: &Robot<N, M>,
+    pose: &SVector<f64, N>,
+    loop_rate: f64,
+) -> f64 {
+    let loop_limit = 2.0 * core::f64::consts::PI * loop_rate / 100.0;
+    let w = robot.wrench_matrix(pose);
+    let lengths = robot.lengths(pose);
+    let ea = robot.model().cable_properties.axial_stiffness;
+    let stiffness = DMatrix::<f64>::from_fn(N, N, |r, c| {
+        (0..M).map(|i| w[(r, i)] * w[(c, i)] * ea / lengths[i]).sum()
+    });
+    let mass = robot.mass_matrix(pose);
+    let mass = DMatrix::<f64>::from_fn(N, N, |r, c| mass[(r, c)]);
+    if !(stiffness.iter().chain(mass.iter()).all(|v| v.is_finite())) {
+        return loop_limit;
+    }
+    // lambda(M^-1 K) = lambda(L^-1 K L^-T) with M = L L^T, a symmetric problem.
+    let slowest = mass.cholesky().and_then(|chol| {
+        let l = chol.l();
+        let linv = l.try_inverse()?;
+        let reduced = &linv * stiffness * linv.transpose();
+        let reduced = (&reduced + reduced.transpose()) * 0.5;
+        Some(reduced.symmetric_eigenvalues().min())
+    });
+    match slowest {
+        Some(lambda) if lambda.is_finite() && lambda > 0.0 => {
+            (lambda.sqrt() / 10.0).min(loop_limit)
+        }
+        _ => loop_limit,
+    }
+}
+
+/// The motor speed at `pose` below which an axis is at rest (rad/s, module docs): a cable
+/// speed `v` whose sudden stop would load the stiffest cable by `v sqrt(k m)` = a
+/// twentieth of the smallest tension range, turned into motor units.
+pub fn standstill_speed<const N: usize, const M: usize>(
+    robot: &Robot<N, M>,
+    pose: &SVector<f64, N>,
+) -> f64 {
+    let model = robot.model();
+    let stiffest = robot
+        .lengths(pose)
+        .iter()
+        .map(|l| model.cable_properties.axial_stiffness / l)
+        .fold(0.0f64, f64::max);
+    let range = (robot.tension_max() - robot.tension_min()).min();
+    let cable_speed = 0.05 * range / (stiffest * model.platform.mass).sqrt();
+    let motor = cable_speed / model.winch.length_per_motor_angle().abs();
+    if motor.is_finite() && motor > 0.0 { motor } else { f64::INFINITY }
+}
+
+/// A faulted drive's quick-stop deceleration at the motor at `pose` (rad/s^2, module
+/// docs): [`model_deceleration`] as a cable acceleration, over the metres of cable per
+/// radian of motor.
+pub fn drive_quick_stop_deceleration<const N: usize, const M: usize>(
+    robot: &Robot<N, M>,
+    pose: &SVector<f64, N>,
+) -> f64 {
+    let a = model_deceleration(robot, pose) / robot.model().winch.length_per_motor_angle().abs();
+    if a.is_finite() && a > 0.0 { a } else { 1.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::SMatrix;
+
+    fn hrpcable() -> (Robot<6, 8>, SVector<f64, 6>) {
+        let robot = Robot::<6, 8>::new(cdpr_model::presets::hrpcable()).unwrap();
+        (robot, SVector::from([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
+    }
+
+    /// The bandwidth is a tenth of the slowest elastic mode: `K - lambda M` is singular at
+    /// `lambda = (10 b)^2` and positive definite just below it (no slower mode).
+    #[test]
+    fn the_stop_bandwidth_is_a_tenth_of_the_slowest_elastic_mode() {
+        let (robot, home) = hrpcable();
+        let b = stop_bandwidth(&robot, &home, 1e3);
+        let w = robot.wrench_matrix(&home);
+        let l = robot.lengths(&home);
+        let ea = robot.model().cable_properties.axial_stiffness;
+        let k = SMatrix::<f64, 6, 6>::from_fn(|r, c| {
+            (0..8).map(|i| w[(r, i)] * w[(c, i)] * ea / l[i]).sum()
+        });
+        let m = robot.mass_matrix(&home);
+        let lambda = (10.0 * b).powi(2);
+        let at = (k - m * lambda).determinant() / k.determinant();
+        assert!(at.abs() < 1e-6, "singular at the mode: {at}");
+        assert!((k - m * (0.999 * lambda)).cholesky().is_some(), "no slower mode");
+        assert!((b / (2.0 * core::f64::consts::PI) * 10.0 - 21.8).abs() < 0.1, "{b}");
+        // A slow loop rate caps it: a hundredth of 100 Hz in rad/s.
+        let capped = stop_bandwidth(&robot, &home, 100.0);
+        assert!((capped - 2.0 * core::f64::consts::PI).abs() < 1e-12);
+    }
+
+    /// The standstill speed: `v sqrt(k m)` at it is a twentieth of the tension range.
+    #[test]
+    fn the_standstill_speed_loads_the_stiffest_cable_by_a_twentieth_of_the_range() {
+        let (robot, home) = hrpcable();
+        let motor = standstill_speed(&robot, &home);
+        let model = robot.model();
+        let cable = motor * model.winch.drum_radius / model.winch.gear_ratio;
+        let shortest = robot.lengths(&home).min();
+        let k = model.cable_properties.axial_stiffness / shortest;
+        let load = cable * (k * model.platform.mass).sqrt();
+        assert!((load - 0.05 * 300.0).abs() < 1e-9, "{load}");
+        let quick = drive_quick_stop_deceleration(&robot, &home);
+        let a = model_deceleration(&robot, &home);
+        assert!((quick * 0.075 / 25.0 - a).abs() < 1e-12, "{quick} {a}");
+    }
 }

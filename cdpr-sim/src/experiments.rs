@@ -217,8 +217,10 @@ pub fn build_path<const N: usize>(
 }
 
 /// MPC settings for any robot: the paper's weights, projected on the pattern's rows, with
-/// the regularisation and offset-free option of `kind`.
+/// the regularisation and offset-free option of `kind`, and (except for the paper's cost)
+/// the prediction horizon `robot`'s dynamics ask for at the scenario's start.
 pub fn mpc_settings<const N: usize, const M: usize>(
+    robot: &Robot<N, M>,
     kind: ControllerKind,
     pattern: MotionPattern,
     options: &ExperimentSettings,
@@ -234,9 +236,22 @@ pub fn mpc_settings<const N: usize, const M: usize>(
     if let Some(dt) = options.dt {
         s = s.sampling_time(dt);
     }
-    if options.hp.is_some() || options.hc.is_some() {
-        let (hp, hc) = (s.prediction_horizon, s.control_horizon);
-        s = s.horizons(options.hp.unwrap_or(hp), options.hc.unwrap_or(hc));
+    if let Some(hc) = options.hc {
+        let hp = s.prediction_horizon;
+        s = s.horizons(hp, hc);
+    }
+    // The paper's cost keeps the paper's hp; the others take the horizon the robot's
+    // dynamics ask for at the start pose (cdpr_mpc::MpcSettings::dynamics_horizon_time),
+    // unless one is given.
+    if kind != ControllerKind::MpcPaper
+        && options.hp.is_none()
+        && let Ok(start) = pose_vector::<N>(&scenario.start, || "start".into())
+    {
+        s = s.horizon_from_dynamics(robot, &start);
+    }
+    if let Some(hp) = options.hp {
+        let hc = s.control_horizon;
+        s = s.horizons(hp, hc);
     }
     match kind {
         ControllerKind::MpcPaper => s.regularisation(Regularisation::Paper),
@@ -280,7 +295,7 @@ pub fn run_fixed<const N: usize, const M: usize>(
 
     let summary = match controller {
         ControllerKind::Mpc | ControllerKind::MpcPaper | ControllerKind::MpcOffsetFree => {
-            let settings = mpc_settings::<N, M>(controller, pattern, options, scenario);
+            let settings = mpc_settings::<N, M>(&robot, controller, pattern, options, scenario);
             let mut mpc = Mpc::new(robot, settings)?;
             simulate(&sim, &path, &mut mpc)?
         }

@@ -119,7 +119,7 @@ fn a_failure_applies_the_safe_hold_at_once_and_the_third_in_a_row_trips() {
     // their speed limit, and nothing escalates.
     assert!(s.records[31..].iter().all(|r| r.desired_tensions != hold));
     assert!(s.records[31..].iter().all(|r| r.motor_commands.iter().all(|v| v.is_finite())));
-    assert!(!r.drives_disabled());
+    assert!(!r.drives_disabled(), "{:?}", r.supervisor().escalation());
     assert_eq!(r.safe_stop().mode(), Some(cdpr_hw::StopMode::Controlled));
 }
 

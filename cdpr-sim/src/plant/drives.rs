@@ -16,12 +16,13 @@ pub struct MotorSettings {
     pub acceleration_limit: f64,
     /// Speed limit at the motor (rad/s); `None` takes the model's winch limit.
     pub speed_limit: Option<f64>,
-    /// How long a drive in its fault reaction keeps following the master's velocity
-    /// command before it brakes (s): the CiA-402 fault reaction "slow down on the master's
-    /// ramp" of a warning-class fault, which lets the master ramp all winches down
-    /// together. 0: the axis brakes at once (no controller can then stop the platform
-    /// gently; the stiff cables take its energy).
-    pub fault_reaction_time: f64,
+    /// The drive's own quick-stop deceleration at the motor (rad/s^2): a drive in Fault
+    /// no longer follows the master's commands; its fault reaction (CiA-402 object 0x605E,
+    /// "slow down on quick-stop ramp") decelerates the motor at this rate to rest, then
+    /// disables it with the brake holding. `None`: derived from the model,
+    /// [`cdpr_hw::safe_stop::drive_quick_stop_deceleration`] at the start pose (the same
+    /// rate the runner's safe stop assumes for a faulted drive).
+    pub quick_stop_deceleration: Option<f64>,
 }
 
 impl Default for MotorSettings {
@@ -32,7 +33,7 @@ impl Default for MotorSettings {
             time_constant: 2e-3,
             acceleration_limit: 2e4,
             speed_limit: None,
-            fault_reaction_time: 5.0,
+            quick_stop_deceleration: None,
         }
     }
 }
@@ -53,9 +54,10 @@ impl MotorSettings {
         self.speed_limit = limit;
         self
     }
-    /// Sets how long a faulted drive follows the master's command before braking (s).
-    pub fn fault_reaction_time(mut self, seconds: f64) -> Self {
-        self.fault_reaction_time = seconds;
+    /// Sets the drive's quick-stop deceleration at the motor (rad/s^2; `None`: from the
+    /// model).
+    pub fn quick_stop_deceleration(mut self, deceleration: Option<f64>) -> Self {
+        self.quick_stop_deceleration = deceleration;
         self
     }
 }
@@ -80,20 +82,20 @@ pub(crate) struct Drives<const M: usize> {
     lag: f64,
     acceleration_limit: f64,
     speed_limit: f64,
-    /// How long a faulted axis keeps following the master's command (s).
-    fault_reaction_time: f64,
-    /// What is left of each axis' fault reaction (s).
-    reaction_left: [f64; M],
+    /// The quick-stop deceleration of an axis in its fault reaction (rad/s^2).
+    quick_stop_deceleration: f64,
 }
 
 impl<const M: usize> Drives<M> {
     /// Drives at rest in *switch on disabled*, stepped every `step` seconds, with the
-    /// winch's `default_speed_limit` unless `motor` sets one. Fails naming the setting.
+    /// winch's `default_speed_limit` and `default_quick_stop` (rad/s^2) unless `motor`
+    /// sets them. Fails naming the setting.
     pub(crate) fn new(
         motor: &MotorSettings,
         actuation_delay: f64,
         step: f64,
         default_speed_limit: f64,
+        default_quick_stop: f64,
     ) -> Result<Self, HwError> {
         let time_constant = positive("plant.motor.time_constant", motor.time_constant)?;
         let acceleration_limit =
@@ -101,11 +103,12 @@ impl<const M: usize> Drives<M> {
         let speed_limit =
             positive("plant.motor.speed_limit", motor.speed_limit.unwrap_or(default_speed_limit))?;
         let delay = non_negative("plant.actuation_delay", actuation_delay)?;
-        let fault_reaction_time =
-            non_negative("plant.motor.fault_reaction_time", motor.fault_reaction_time)?;
+        let quick_stop_deceleration = positive(
+            "plant.motor.quick_stop_deceleration",
+            motor.quick_stop_deceleration.unwrap_or(default_quick_stop),
+        )?;
         Ok(Drives {
-            fault_reaction_time,
-            reaction_left: [0.0; M],
+            quick_stop_deceleration,
             angle: SVector::zeros(),
             velocity: SVector::zeros(),
             target: SVector::zeros(),
@@ -127,17 +130,19 @@ impl<const M: usize> Drives<M> {
     pub(crate) fn step(&mut self, h: f64) {
         let dv_max = self.acceleration_limit * h;
         for i in 0..M {
-            // In its fault reaction the drive still follows the master's (ramping) command
-            // until the reaction time is over; then it brakes.
-            let following = self.state[i].is_enabled()
-                || (self.state[i] == AxisState::FaultReactionActive && self.reaction_left[i] > 0.0);
             if self.state[i] == AxisState::FaultReactionActive {
-                self.reaction_left[i] -= h;
-                if self.reaction_left[i] <= 0.0 {
+                // The fault reaction ignores the master: its own quick-stop ramp to rest,
+                // then disabled (Fault), the brake holding.
+                let dv = self.quick_stop_deceleration * h;
+                let v = self.velocity[i];
+                self.velocity[i] = if v.abs() <= dv { 0.0 } else { v - dv * v.signum() };
+                if self.velocity[i] == 0.0 {
                     self.state[i] = AxisState::Fault;
                 }
+                self.angle[i] += self.velocity[i] * h;
+                continue;
             }
-            let target = if following { self.target[i] } else { 0.0 };
+            let target = if self.state[i].is_enabled() { self.target[i] } else { 0.0 };
             let dv = ((target - self.velocity[i]) * self.lag).clamp(-dv_max, dv_max);
             self.velocity[i] = (self.velocity[i] + dv).clamp(-self.speed_limit, self.speed_limit);
             self.angle[i] += self.velocity[i] * h;
@@ -174,15 +179,15 @@ impl<const M: usize> Drives<M> {
         }
     }
 
-    /// The axis faults with `code` (it brakes to rest).
+    /// The axis faults with `code`: an enabled axis enters its fault reaction (its own
+    /// quick-stop ramp to rest, then Fault with the brake), any other goes to Fault.
     pub(crate) fn fault_axis(&mut self, i: usize, code: u16) {
         self.error_code[i] = code;
-        if self.fault_reaction_time > 0.0 && self.state[i].is_enabled() {
-            self.state[i] = AxisState::FaultReactionActive;
-            self.reaction_left[i] = self.fault_reaction_time;
+        self.state[i] = if self.state[i].is_enabled() {
+            AxisState::FaultReactionActive
         } else {
-            self.state[i] = AxisState::Fault;
-        }
+            AxisState::Fault
+        };
     }
 
     /// Drives every axis to *operation enabled* through the CiA-402 state machine.
@@ -240,7 +245,7 @@ mod tests {
     const H: f64 = 1e-4;
 
     fn drives(delay: f64) -> Drives<2> {
-        let mut d = Drives::new(&MotorSettings::default(), delay, H, 600.0).unwrap();
+        let mut d = Drives::new(&MotorSettings::default(), delay, H, 600.0, 1e3).unwrap();
         d.enable().unwrap();
         d
     }
@@ -311,7 +316,7 @@ mod tests {
 
     #[test]
     fn the_cia402_state_machine_enables_faults_and_resets() {
-        let mut d = Drives::<2>::new(&MotorSettings::default(), 0.0, H, 600.0).unwrap();
+        let mut d = Drives::<2>::new(&MotorSettings::default(), 0.0, H, 600.0, 1e3).unwrap();
         assert_eq!(d.state, [AxisState::SwitchOnDisabled; 2]);
         d.command(0.0, &SVector::from([5.0, 5.0]));
         d.enable().unwrap();
@@ -328,11 +333,31 @@ mod tests {
     }
 
     #[test]
+    fn a_faulted_axis_ignores_the_master_and_ramps_down_on_its_quick_stop() {
+        let mut d = drives(0.0);
+        d.command(0.0, &SVector::from([10.0, 10.0]));
+        let t = run(&mut d, 0.0, 300);
+        let v0 = d.velocity[0];
+        assert!((v0 - 10.0).abs() < 1e-3, "{v0}");
+        d.fault_axis(0, 0x7500);
+        assert_eq!(d.state[0], AxisState::FaultReactionActive);
+        // The master keeps commanding 10 rad/s: the faulted axis decelerates at 1e3 rad/s^2
+        // (the test's quick-stop rate) all the same, the other follows the master.
+        let t = run(&mut d, t, 50);
+        assert!((d.velocity[0] - (v0 - 1e3 * 50.0 * H)).abs() < 1e-9, "{}", d.velocity[0]);
+        assert_eq!(d.state[0], AxisState::FaultReactionActive);
+        run(&mut d, t, 60);
+        assert_eq!(d.velocity[0], 0.0);
+        assert_eq!(d.state[0], AxisState::Fault, "at rest the reaction disables the axis");
+        assert!((d.velocity[1] - 10.0).abs() < 1e-3);
+    }
+
+    #[test]
     fn bad_settings_name_their_field() {
         let bad = MotorSettings::default().time_constant(0.0);
-        let e = Drives::<2>::new(&bad, 0.0, H, 600.0).unwrap_err();
+        let e = Drives::<2>::new(&bad, 0.0, H, 600.0, 1e3).unwrap_err();
         assert!(e.to_string().contains("plant.motor.time_constant"), "{e}");
-        let e = Drives::<2>::new(&MotorSettings::default(), -1e-3, H, 600.0).unwrap_err();
+        let e = Drives::<2>::new(&MotorSettings::default(), -1e-3, H, 600.0, 1e3).unwrap_err();
         assert!(e.to_string().contains("plant.actuation_delay"), "{e}");
     }
 }

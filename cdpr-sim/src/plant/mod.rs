@@ -223,8 +223,15 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
         let robot = Robot::<N, M>::new(settings.model.clone())?;
         let step = positive("plant.step", settings.step)?;
         let winch = &robot.model().winch;
-        let drives =
-            Drives::new(&settings.motor, settings.actuation_delay, step, winch.motor_speed_limit)?;
+        let quick_stop =
+            cdpr_hw::safe_stop::drive_quick_stop_deceleration(&robot, &settings.start_pose);
+        let drives = Drives::new(
+            &settings.motor,
+            settings.actuation_delay,
+            step,
+            winch.motor_speed_limit,
+            quick_stop,
+        )?;
         let pins = LoadPins::new(&settings.load_pins, settings.seed)?;
         let encoders = Encoders::new(&settings.encoder)?;
         let cable = &robot.model().cable_properties;

@@ -2,11 +2,12 @@
 //! estimation, supervisor, tension loop, controller, CSV log.
 
 use crate::common::*;
+use cdpr_hw::safe_stop::SafeStopSettings;
 use cdpr_hw::{ConstantTensions, CsvLog, ManualClock, Observers, Runner, RunnerSettings};
 use cdpr_kinematics::control::Controller;
 use cdpr_kinematics::trajectory::Path;
 use cdpr_model::MotionPattern;
-use cdpr_mpc::Mpc;
+use cdpr_mpc::{Mpc, MpcSettings, OffsetFree};
 use cdpr_sim::{
     Fault, Payload, PlantEvent, PlantSettings, SimulationSettings, StallingController,
     run_with_truth, sim_backend,
@@ -14,6 +15,10 @@ use cdpr_sim::{
 use nalgebra::{Matrix3, Vector3};
 
 fn scenario() -> SimulationSettings<6, 8> {
+    scenario_with(Fault::ControllerStall { time: 0.8, duration: 0.1 })
+}
+
+fn scenario_with(fault: Fault) -> SimulationSettings<6, 8> {
     let plant = PlantSettings::new(model(), start())
         .event(PlantEvent::Payload(Payload {
             time: 0.1,
@@ -26,23 +31,32 @@ fn scenario() -> SimulationSettings<6, 8> {
             end: 0.15,
             wrench: X::new(5.0, 0.0, 0.0, 0.0, 0.0, 0.0),
         })
-        .fault(Fault::ControllerStall { time: 0.8, duration: 0.1 });
+        .fault(fault);
     SimulationSettings::new(plant, 1.0)
 }
 
 fn measure_ticks<C: Controller<6, 8>>(controller: &mut C) -> u64 {
-    let scenario = scenario();
+    let (count, reason, _) = measure_run(controller, scenario(), RunnerSettings::default());
+    assert_eq!(reason, "missed_deadlines");
+    count
+}
+
+/// The allocations of the measured second of a run with `scenario`, the trip's reason and
+/// whether the drives were disabled.
+fn measure_run<C: Controller<6, 8>>(
+    controller: &mut C,
+    scenario: SimulationSettings<6, 8>,
+    settings: RunnerSettings,
+) -> (u64, &'static str, bool) {
     let mut backend = sim_backend(&scenario).unwrap();
     let mut controller = StallingController::new(controller, &scenario.plant.faults);
-    let mut runner = Runner::new(
-        robot(),
-        RunnerSettings::default(),
-        controller.period(),
-        controller.reference_len(),
-    )
-    .unwrap();
+    let mut runner =
+        Runner::new(robot(), settings, controller.period(), controller.reference_len()).unwrap();
+    // One file per run: the tests run in parallel.
+    static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let run = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let log = std::env::temp_dir().join(format!(
-        "cdpr-hw-alloc-{}-{}.csv",
+        "cdpr-hw-alloc-{}-{}-{run}.csv",
         std::process::id(),
         controller.name()
     ));
@@ -62,14 +76,14 @@ fn measure_ticks<C: Controller<6, 8>>(controller: &mut C) -> u64 {
         // behind), the stall and the trip.
         run_with_truth(&mut runner, b, c, &path, &mut clock, 1.0, false, o);
     });
-    assert_eq!(runner.supervisor().trip().unwrap().reason.name(), "missed_deadlines");
+    let reason = runner.supervisor().trip().unwrap().reason.name();
     let s = observers.finish(&runner, controller.name(), 0.0).unwrap();
     assert_eq!(s.records.len(), 1001);
     assert_eq!(s.dropped_records, 0);
     let text = std::fs::read_to_string(&log).unwrap();
     assert_eq!(text.lines().count(), 1 + 1001, "header and every record");
     let _ = std::fs::remove_file(log);
-    info.count_total
+    (info.count_total, reason, runner.drives_disabled())
 }
 
 #[test]
@@ -90,6 +104,40 @@ fn runner_ticks_do_not_allocate() {
 fn runner_ticks_with_the_mpc_do_not_allocate() {
     let mut mpc = Mpc::hrpcable().unwrap();
     assert_eq!(measure_ticks(&mut mpc), 0);
+}
+
+/// The offset-free option's observer and the internal-force regularisation (the default)
+/// through the payload, the move, the stall, the trip and the controlled stop.
+#[test]
+fn runner_ticks_with_the_offset_free_mpc_do_not_allocate() {
+    let settings = MpcSettings::paper().offset_free(Some(OffsetFree::default()));
+    let mut mpc = Mpc::new(robot(), settings).unwrap();
+    assert_eq!(measure_ticks(&mut mpc), 0);
+}
+
+/// A drive fault: the faulted axis on its quick-stop ramp, the coordinated stop of the
+/// others and the supervisor's monitoring of it.
+#[test]
+fn the_coordinated_stop_after_a_drive_fault_does_not_allocate() {
+    let mut mpc = Mpc::hrpcable().unwrap();
+    let fault = Fault::DriveFault { axis: 2, time: 0.3, code: 0x7500 };
+    let (count, reason, _) = measure_run(&mut mpc, scenario_with(fault), RunnerSettings::default());
+    assert_eq!(reason, "drive_fault");
+    assert_eq!(count, 0);
+}
+
+/// A stop the supervisor finds failing (a standstill speed that the tension loop's
+/// corrections in the controlled hold exceed): the escalation and the drive disable.
+#[test]
+fn the_escalation_to_a_drive_disable_does_not_allocate() {
+    let mut mpc = Mpc::hrpcable().unwrap();
+    let fault = Fault::ControllerStall { time: 0.5, duration: 0.1 };
+    let settings = RunnerSettings::default()
+        .safe_stop(SafeStopSettings::default().standstill_speed(Some(1e-300)));
+    let (count, reason, disabled) = measure_run(&mut mpc, scenario_with(fault), settings);
+    assert_eq!(reason, "missed_deadlines");
+    assert!(disabled, "the stop was escalated");
+    assert_eq!(count, 0);
 }
 
 #[test]

@@ -127,7 +127,6 @@ fn reduced_quick_every_mpc_keeps_260_n() {
 /// Issue 15's smoothness target on the reduced `mpc` run: the commanded tensions' total
 /// variation at most 60 % of the 672 N/s of the paper's cost before the change.
 #[test]
-#[ignore = "not met: 426 N/s on the full run (63 %), the load pins' noise passed into the commands through z = measured tensions; see the README"]
 fn reduced_quick_commands_vary_less() {
     let (r, _) = quick_run(Scenario::reduced(), ControllerKind::Mpc);
     assert!(
