@@ -287,7 +287,7 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
         let k_x = pose_weights.min();
         let w = robot.wrench_matrix(pose);
         let mass = robot.mass_matrix(pose);
-        let Some(chol) = mass.cholesky() else { return None };
+        let chol = mass.cholesky()?;
         let acceleration = chol.solve(&w);
         let acceleration_map = nalgebra::DMatrix::<f64>::from_fn(N, M, |r, c| acceleration[(r, c)]);
         if !acceleration_map.iter().all(|v| v.is_finite()) {
@@ -303,7 +303,10 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
     /// at 10 ms: 9). Left unchanged when `T_h` cannot be evaluated or `K_Y` is given per
     /// step (its length fixes `hp`). Allocates; at construction.
     pub fn horizon_from_dynamics(mut self, robot: &Robot<N, M>, pose: &SVector<f64, N>) -> Self {
-        if matches!(self.state_weights, StateWeights::PerStep(_)) || !(self.dt > 0.0) {
+        if matches!(self.state_weights, StateWeights::PerStep(_))
+            || self.dt.is_nan()
+            || self.dt <= 0.0
+        {
             return self;
         }
         if let Some(time) = self.dynamics_horizon_time(robot, pose) {
