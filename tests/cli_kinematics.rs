@@ -177,7 +177,7 @@ fn td_gives_tensions_and_says_infeasible_without_failing() {
         assert!(w.norm() < 1e-6, "{method}: {w}");
         assert!(out["residual"].as_f64().unwrap() < 1e-6);
     }
-    // Too low a maximum: an answer, not an error (DESIGN section 7: about 190 N needed).
+    // Too low a maximum: an answer, not an error (docs/hrpcable.md#static-check: 190.5 N needed).
     let out = run(&[
         "td",
         "--robot",

@@ -90,7 +90,7 @@ fn show_hrpcable() {
     assert_eq!((v["motion_pattern"].as_str(), v["dof"].as_u64()), (Some("3T3R"), Some(6)));
     let cables = v["cables"].as_array().unwrap();
     assert_eq!(cables.len(), 8);
-    // DESIGN section 7, cable 1.
+    // docs/hrpcable.md#geometry, cable 1.
     assert_eq!(numbers(&cables[0]["anchor"]), [-4.1948, -1.7756, 3.0136]);
     assert_eq!(numbers(&cables[0]["attachment"]), [-0.2492, 0.2021, 0.1291]);
     assert_eq!(

@@ -33,7 +33,7 @@ fn temp(name: &str) -> PathBuf {
 #[test]
 fn hrpcable_vertical_line_at_reduced_limits() {
     // 30 cells of 5 cm over z in [0.5, 2.0] at x = y = 0: feasible from below 0.5 m up to
-    // 1.2-1.35 m (DESIGN section 7), so 15 to 17 of the centres 0.525 ... 1.975.
+    // 1.2-1.35 m (docs/hrpcable.md#static-check), so 15 to 17 of the centres 0.525 ... 1.975.
     let v = run(&[
         "--robot",
         "hrpcable",

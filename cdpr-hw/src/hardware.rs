@@ -21,7 +21,7 @@
 //! The target velocity only acts in the state *operation enabled*; in every other state a
 //! drive holds (or coasts) and the backend must not pretend otherwise.
 //!
-//! The motor angle q is positive when the drum winds cable in (DESIGN section 2), so a
+//! The motor angle q is positive when the drum winds cable in ([the winch convention](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md#winch)), so a
 //! positive velocity command raises the tension of a taut cable. A backend whose drives
 //! count the other way sets the polarity (0x607E) or negates in its scaling.
 //!

@@ -1,4 +1,4 @@
-//! The inner cable-tension loop of the paper (section III-B, DESIGN section 5).
+//! The inner cable-tension loop of the paper (section III-B, [docs/tension-loop.md](https://github.com/cdpr-rs/cdpr/blob/main/docs/tension-loop.md)).
 //!
 //! Per cable, at the loop rate (default 1 kHz):
 //!
@@ -26,7 +26,7 @@
 //!
 //! | P ((rad/s)/N) | I ((rad/s)/(N s)) | t 2 % (ms) | t 5 % (ms) | overshoot | at (1.5, 0, 0.9): t 2 %, overshoot |
 //! |---|---|---|---|---|---|
-//! | 0.04 | 0.75 (DESIGN's start) | 129 | 92 | 12.6 % | 124 ms, 12.0 % |
+//! | 0.04 | 0.75 (starting proposal) | 129 | 92 | 12.6 % | 124 ms, 12.0 % |
 //! | 0.04 | 0 | 37 | 29 | 0.0 % | 36 ms, 0.6 % |
 //! | 0.08 | 0 | 16 | 12 | 0.8 % | 16 ms, 2.4 % |
 //! | 0.08 | 0.75 | 107 | 10 | 4.1 % | 97 ms, 4.8 % |
@@ -43,7 +43,8 @@
 //! during motion; its zero `I / P = 37.5 rad/s` sits a fifth of the crossover below it,
 //! which costs a 13 % overshoot on a pure step (the MPC never asks for steps: it
 //! penalises `du`) and gave the smallest pick-and-place error of the rows tried with the
-//! MPC (6.1 mm against 8.3 mm for DESIGN's start; the MPC dominates the rest).
+//! MPC (6.1 mm against 8.3 mm for the
+//! [starting proposal](https://github.com/cdpr-rs/cdpr/blob/main/docs/tension-loop.md#starting-proposal); the MPC dominates the rest).
 //! [`TUNED_SETTLING_TIME`] is checked by the test
 //! `tension_step_settles_within_the_documented_time`.
 //!

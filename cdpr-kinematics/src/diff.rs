@@ -1,7 +1,7 @@
 //! Differential kinematics: cable velocities, the Jacobian in Euler-rate coordinates, the
 //! rate of the wrench matrix and cable accelerations (for feedforward).
 //!
-//! With the twist `t = [v; omega]` (DESIGN section 2):
+//! With the twist `t = [v; omega]` ([velocity kinematics](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md#velocity-kinematics)):
 //!
 //! ```text
 //! ldot  = -W^T t

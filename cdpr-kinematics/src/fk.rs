@@ -1,5 +1,5 @@
-//! Forward kinematics from measured cable lengths or motor angles (paper ref. \[35\], DESIGN
-//! section 6), and twist estimation from cable velocities.
+//! Forward kinematics from measured cable lengths or motor angles (paper ref. \[35\],
+//! [docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/kinematics-and-qp.md#forward-kinematics)), and twist estimation from cable velocities.
 //!
 //! [`ForwardKinematics::solve`] runs Gauss-Newton on the length residual
 //! `r(x) = l_meas - l(x)` with the Jacobian `J = -W^T T(psi)`: each step solves
@@ -15,7 +15,7 @@
 //! residual tells how consistent the lengths were).
 //!
 //! [`WinchCalibration`] maps motor angles to lengths with the winch model
-//! `l = l_ref - (r_d / N_g) (q - q_ref)` (DESIGN section 2).
+//! `l = l_ref - (r_d / N_g) (q - q_ref)` ([the winch convention](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md#winch)).
 
 use cdpr_model::pattern::MotionPattern;
 use cdpr_model::pose::wrap_angle;

@@ -4,7 +4,8 @@
 //! # Point-anchor model
 //!
 //! The cable runs straight from the drawing point `a_i` to the platform point
-//! `B_i = p + R b_i`: `l_i = |a_i - B_i|`, `u_i = (a_i - B_i) / l_i` (DESIGN section 2).
+//! `B_i = p + R b_i`: `l_i = |a_i - B_i|`, `u_i = (a_i - B_i) / l_i`
+//! ([cable vectors](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md#cable-vectors)).
 //!
 //! # Pulley model
 //!
@@ -47,7 +48,7 @@ use crate::error::{KinematicsError, Result, check_finite};
 /// Which cable geometry to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum KinematicModel {
-    /// Straight cables from fixed drawing points (DESIGN section 2).
+    /// Straight cables from fixed drawing points ([cable vectors](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md#cable-vectors)).
     #[default]
     Point,
     /// Swivelling pulleys of finite radius at the drawing points (see the module docs).

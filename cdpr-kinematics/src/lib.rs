@@ -28,7 +28,7 @@
 //!   of the internal force along the null space of W ([`null_space_step`]);
 //! * `workspace` (feature `std`): workspace analysis.
 //!
-//! Conventions are those of DESIGN section 2: SI units, `R = Rx Ry Rz`, `u_i` from the
+//! Conventions are those of [docs/conventions.md](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md): SI units, `R = Rx Ry Rz`, `u_i` from the
 //! platform towards the base, `f = W tau`, static equilibrium `W tau + w = 0` with `w` the
 //! external wrench (gravity included).
 //!

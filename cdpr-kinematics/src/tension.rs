@@ -1,7 +1,7 @@
 //! Tension distribution: tensions `tau` with `W tau + w = 0` and
 //! `tau_min <= tau <= tau_max`, where `w` is the external wrench on the platform (gravity
-//! included; [`GenericRobot::gravity_wrench`] by default) and `W` the wrench matrix (DESIGN
-//! section 2).
+//! included; [`GenericRobot::gravity_wrench`] by default) and `W` the wrench matrix
+//! ([static equilibrium](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md#static-equilibrium)).
 //!
 //! A [`TensionDistribution`] is built once (it owns the QP solvers and buffers) and then
 //! distributes wrenches without allocating. Every method returns a [`TdResult`]: the

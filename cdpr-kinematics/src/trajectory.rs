@@ -1,12 +1,12 @@
 //! Reference trajectories: quintic point-to-point motions, multi-waypoint paths with
-//! dwells (DESIGN section 8), fixed-step sampling and the MPC's reference window `Y_d`.
+//! dwells ([the experiments' path](https://github.com/cdpr-rs/cdpr/blob/main/docs/experiments.md#pick-and-place-path)), fixed-step sampling and the MPC's reference window `Y_d`.
 //!
 //! # Interpolation and where it is valid
 //!
 //! Every segment moves each pose coordinate with the quintic blend
 //! `s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5`, `tau = (t - t0) / T`, which has zero velocity
 //! and acceleration at both ends. Orientation is interpolated **in Euler angles** (the
-//! pose vector's `alpha, beta, gamma`, DESIGN section 2), and the twist is derived
+//! pose vector's `alpha, beta, gamma`, [the pose](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md#pose)), and the twist is derived
 //! consistently from the Euler rates: `omega = S(psi) psidot` and
 //! `omega_dot = S(psi) psiddot + Sdot(psi, psidot) psidot`. So the sampled pose, twist and
 //! twist rate are exact derivatives of one another wherever `cos(beta) != 0`. What Euler
@@ -160,7 +160,7 @@ struct Piece<const N: usize> {
 }
 
 /// A multi-waypoint path: quintic segments with per-segment durations and dwells
-/// (DESIGN section 8). Build it with [`Path::builder`]; sampling allocates nothing.
+/// ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/experiments.md#pick-and-place-path)). Build it with [`Path::builder`]; sampling allocates nothing.
 ///
 /// The paper's pick-and-place path (experiment 1) at fixed orientation:
 ///
@@ -356,7 +356,7 @@ impl<R: Reference<N> + ?Sized, const N: usize> Iterator for FixedStepSamples<'_,
 impl<R: Reference<N> + ?Sized, const N: usize> ExactSizeIterator for FixedStepSamples<'_, R, N> {}
 
 /// Fills the MPC reference window `Y_d = [y_1; ...; y_hp]` with `y_k = [x(t_k); t(t_k)]`,
-/// `t_k = time + k dt` (the `hp` future states after `time`, DESIGN section 4), into a
+/// `t_k = time + k dt` (the `hp` future states after `time`, [docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/mpc.md#state-and-sampling)), into a
 /// caller-provided buffer of length `2 n hp`. Allocates nothing.
 ///
 /// ```

@@ -12,7 +12,7 @@
 //!   heap: for tools that load robots of any size.
 //!
 //! Generic code over both states one bound, `where DefaultAllocator: CableAllocator<N, M>`
-//! ([`CableAllocator`]). Conventions (DESIGN section 2): `R = Rx Ry Rz`, `u_i` points from
+//! ([`CableAllocator`]). Conventions ([docs/conventions.md](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md)): `R = Rx Ry Rz`, `u_i` points from
 //! the platform towards the base, `f = W tau`, `W tau + w_e = 0`.
 //!
 //! ```

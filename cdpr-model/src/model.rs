@@ -71,7 +71,7 @@ impl Winch {
 }
 
 impl Default for Winch {
-    /// HRPCable's winch (DESIGN section 7): `N_g = 25`, `r_d = 0.075 m`, 6000 rpm.
+    /// HRPCable's winch ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md#winch-and-cable)): `N_g = 25`, `r_d = 0.075 m`, 6000 rpm.
     fn default() -> Self {
         Winch {
             drum_radius: 0.075,
@@ -96,7 +96,7 @@ pub struct CableProperties {
 }
 
 impl Default for CableProperties {
-    /// A 6 mm steel rope: `E = 1.1e11 Pa` on its nominal area (DESIGN section 7), damping
+    /// A 6 mm steel rope: `E = 1.1e11 Pa` on its nominal area ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md#winch-and-cable)), damping
     /// `2e-3 s` times the stiffness, 0.14 kg/m (typical of 6 mm steel wire rope).
     fn default() -> Self {
         let diameter = 0.006;

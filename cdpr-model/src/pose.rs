@@ -1,4 +1,4 @@
-//! Poses, rotations and twists (DESIGN section 2).
+//! Poses, rotations and twists ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md#pose)).
 //!
 //! A pose vector is `x = [p; psi]` with `psi = (alpha, beta, gamma)` and
 //! `R = Rx(alpha) Ry(beta) Rz(gamma)` for spatial robots, `x = [px, py, theta]` with

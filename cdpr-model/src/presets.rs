@@ -3,14 +3,14 @@
 //!
 //! | name | robot | pattern | cables |
 //! |---|---|---|---|
-//! | `hrpcable` | HRPCable, the paper's robot (DESIGN section 7) | 3T3R | 8 |
+//! | `hrpcable` | HRPCable, the paper's robot ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md)) | 3T3R | 8 |
 //! | `ipanema1` | Fraunhofer IPA's IPAnema 1 (WireX and CASPR files) | 3T3R | 8 |
 //! | `planar4` | the KNTU planar robot (CASPR's `KNTU_planar`) | 2T1R | 4 |
 
 use crate::error::{ErrorKind, ModelError, Result};
 use crate::model::RobotModel;
 
-/// HRPCable preset source (DESIGN section 7).
+/// HRPCable preset source ([docs/hrpcable.md](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md)).
 pub const HRPCABLE_TOML: &str = include_str!("../presets/hrpcable.toml");
 /// IPAnema 1 preset source (WireX `IPAnema.wcrfx` and CASPR `IPAnema_1`).
 pub const IPANEMA1_TOML: &str = include_str!("../presets/ipanema1.toml");

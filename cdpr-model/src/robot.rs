@@ -328,7 +328,7 @@ where
         s
     }
 
-    /// The spatial mass matrix, Coriolis wrench and gravity wrench (DESIGN section 3).
+    /// The spatial mass matrix, Coriolis wrench and gravity wrench ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/dynamics.md#mass-matrix-and-coriolis-wrench)).
     fn spatial_dynamics(&self, frame: &PlatformFrame, twist: &SVector<f64, 6>) -> DynamicsTerms<6> {
         let p = &self.model.platform;
         let m = p.mass;

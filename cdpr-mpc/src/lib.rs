@@ -5,7 +5,7 @@
 //! the dynamics at the measured state, predicts `hp` states ahead with `hc` free tension
 //! vectors, and solves a box QP whose bounds are the tension limits. Tension distribution is
 //! part of the optimisation, so the command is always within the limits, even when the
-//! reference leaves the wrench-feasible workspace. The formulation is DESIGN section 4:
+//! reference leaves the wrench-feasible workspace. The formulation is [docs/mpc.md](https://github.com/cdpr-rs/cdpr/blob/main/docs/mpc.md):
 //! [`prediction`] holds the discretisation and the closed form of `Y = D y + E U + F`,
 //! [`condense`] the construction of `Hc` and `d` and its flop count, [`settings`] the
 //! parameters (paper values by default).

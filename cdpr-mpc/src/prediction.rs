@@ -1,5 +1,5 @@
 //! The prediction model: the linearisation `y_(k+1) = A y_k + B tau_k + v` and the closed
-//! form of the condensed prediction `Y = D y + E U + F` (DESIGN section 4).
+//! form of the condensed prediction `Y = D y + E U + F` ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/mpc.md#condensed-prediction)).
 //!
 //! # Structure
 //!

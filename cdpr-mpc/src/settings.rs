@@ -1,6 +1,6 @@
 //! Settings of the MPC, their builder and their validation.
 //!
-//! [`MpcSettings::paper`] gives the paper's values for a 6-DOF robot (DESIGN section 4):
+//! [`MpcSettings::paper`] gives the paper's values for a 6-DOF robot ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/mpc.md#paper-parameters)):
 //! `hp = 6`, `hc = 3`, `K_U = 3.3e-3 I`, `k_du = 0.3`,
 //! `K_Y = diag(2e7, 2e7, 3.3e7, 2e7, 2e7, 2e7, 1.2e-3, 0.6e-3, 0.6e-3, 0.6e-3, 1.3e-3, 0.6e-3)`
 //! for every predicted state, and `dt = 10 ms` (the paper does not state dt; 10 ms is the
@@ -105,7 +105,7 @@ pub struct MpcSettings<const N: usize, const M: usize> {
 }
 
 impl<const M: usize> MpcSettings<6, M> {
-    /// The paper's settings (DESIGN section 4) with `dt = 10 ms`, the robot's own limits,
+    /// The [paper's settings](https://github.com/cdpr-rs/cdpr/blob/main/docs/mpc.md#paper-parameters) with `dt = 10 ms`, the robot's own limits,
     /// `z` = measured tensions and the default (primal active-set) QP method.
     pub fn paper() -> Self {
         Self::new(

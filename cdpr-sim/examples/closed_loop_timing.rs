@@ -1,4 +1,4 @@
-//! Times the closed loop of the paper's pick-and-place (DESIGN section 8, 38 s of simulated
+//! Times the closed loop of the paper's pick-and-place ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/experiments.md#pick-and-place-path), 38 s of simulated
 //! time): MPC at 100 Hz, tension loop at 1 kHz, plant at 10 kHz, FK from the encoders, the
 //! supervisor, all at the default settings.
 //!

@@ -1,5 +1,5 @@
 //! Scenarios: a path, tension limits, payload events and faults, from the built-in
-//! experiments of the paper (DESIGN section 8) or from a TOML file.
+//! experiments of the paper ([the experiments](https://github.com/cdpr-rs/cdpr/blob/main/docs/experiments.md)) or from a TOML file.
 //!
 //! ```toml
 //! format = 1
@@ -427,7 +427,7 @@ fn seg(to: Vec<f64>, duration: f64, dwell: f64) -> Segment {
 }
 
 impl Scenario {
-    /// The pick-and-place of DESIGN section 8, nominal limits [100, 400] N (38 s).
+    /// The [pick-and-place](https://github.com/cdpr-rs/cdpr/blob/main/docs/experiments.md#pick-and-place-path), nominal limits [100, 400] N (38 s).
     pub fn nominal() -> Self {
         Scenario {
             format: SCENARIO_FORMAT,

@@ -2,7 +2,7 @@
 //! (SVD pseudo-inverse), KKT optimality of the QP, improved versus plain closed form,
 //! agreement of the QP with cdpr-qp's feasibility problem, the barycentric centroid against
 //! a brute-force vertex enumeration, the puncture point, the HRPCable static check of
-//! DESIGN section 7, and the planar and suspended robots through the same code.
+//! docs/hrpcable.md#static-check, and the planar and suspended robots through the same code.
 
 use crate::common::{Rng, hrp_pose, planar4_in_code, suspended_pose, suspended8};
 use cdpr_kinematics::{
@@ -429,7 +429,7 @@ fn min_max_tension(
 }
 
 #[test]
-fn hrpcable_static_check_of_design_section_7() {
+fn hrpcable_static_check() {
     let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
     let mut feas = Feasibility::new(8, 6);
     let at = |z: f64| SVector::<f64, 6>::new(0.0, 0.0, z, 0.0, 0.0, 0.0);

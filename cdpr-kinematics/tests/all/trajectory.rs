@@ -1,5 +1,5 @@
 //! Trajectories: quintic end conditions, twist and twist rate against finite differences of
-//! the pose (through the angular velocity of the rotation matrices), the DESIGN section 8
+//! the pose (through the angular velocity of the rotation matrices), the docs/experiments.md
 //! paths, fixed-step sampling and the MPC reference window.
 
 use crate::common::rotation_xyz;
@@ -96,7 +96,7 @@ fn pick_and_place() -> Path<6> {
 }
 
 #[test]
-fn the_design_paths_have_the_right_timing() {
+fn the_experiment_paths_have_the_right_timing() {
     let path = pick_and_place();
     assert_eq!(path.duration(), 38.0);
     let waypoints: Vec<_> = path.waypoints().collect();

@@ -96,10 +96,10 @@ fn box_vertices_cover_every_corner_once() {
     assert_eq!(sorted.len(), 32);
 }
 
-/// HRPCable (DESIGN section 7): at (0, 0, 1) with R = I the weight is balanced within
+/// HRPCable (docs/hrpcable.md#static-check): at (0, 0, 1) with R = I the weight is balanced within
 /// [100, 400] N; with [100, 260] N it is at 1.0 m, and not above about 1.3 m.
 #[test]
-fn hrpcable_heights_match_the_design_reference() {
+fn hrpcable_heights_match_the_static_check() {
     let pose = |z: f64| SVector::<f64, 6>::new(0.0, 0.0, z, 0.0, 0.0, 0.0);
     let analyzer = |lo: f64, hi: f64| {
         let mut m = presets::hrpcable();

@@ -34,7 +34,8 @@
 //! Interpretations (WireLib does not document them):
 //! - `cable@radius` is read as the rope **diameter**: both shared files give 0.006 for
 //!   the 6 mm ropes (IPAnema's winch description says "2,5mm und 6mm Dyneema Seil", and
-//!   DESIGN section 7 computes HRPCable's EA on a 6 mm rope). `cable@damping` has no
+//!   [docs/hrpcable.md](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md#winch-and-cable) computes HRPCable's EA on a
+//!   6 mm rope). `cable@damping` has no
 //!   stated unit and is not read (the default damping ratio is kept).
 //! - An `<inertiatensor>` with `Ixx` only (as `IPAnema.wcrfx` has) is isotropic,
 //!   `Ixx I3`; CASPR's IPAnema 1 model gives `Ixx = Iyy = Izz = 14`, the same tensor.

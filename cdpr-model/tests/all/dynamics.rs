@@ -234,8 +234,8 @@ fn newton_euler_matches_lagrange_planar() {
 }
 
 #[test]
-fn gravity_wrench_is_design_section_3() {
-    // DESIGN section 3: g = m_p g0 [0, 0, -1, -c_y, c_x, 0] with c = R c_local.
+fn gravity_wrench_matches_the_docs() {
+    // docs/dynamics.md#gravity-wrench: g = m_p g0 [0, 0, -1, -c_y, c_x, 0] with c = R c_local.
     let mut rng = Rng(15);
     let (model, body) = spatial_model(&mut rng);
     let robot = Robot::<6, 8>::new(model).unwrap();

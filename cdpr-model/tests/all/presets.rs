@@ -3,7 +3,7 @@
 use cdpr_model::{MotionPattern, Robot, presets};
 use nalgebra::{Matrix3, SVector, Vector3};
 
-/// DESIGN section 7, typed in from the table: (a_i, b_i).
+/// docs/hrpcable.md#geometry, typed in from the table: (a_i, b_i).
 const HRPCABLE: [([f64; 3], [f64; 3]); 8] = [
     ([-4.1948, -1.7756, 3.0136], [-0.2492, 0.2021, 0.1291]),
     ([-3.8532, -1.3288, 0.2429], [-0.2483, 0.2021, -0.2112]),
@@ -16,7 +16,7 @@ const HRPCABLE: [([f64; 3], [f64; 3]); 8] = [
 ];
 
 #[test]
-fn hrpcable_matches_design_section_7() {
+fn hrpcable_matches_the_docs_table() {
     let m = presets::hrpcable();
     assert_eq!(m.motion_pattern, MotionPattern::Spatial);
     assert_eq!(m.cable_count(), 8);

@@ -31,7 +31,7 @@ pub fn hold(pose: V6, len: usize) -> Vec<TrajectorySample<6>> {
     (0..len).map(|k| sample(k as f64, pose, V6::zeros())).collect()
 }
 
-/// `(A, B, v)` built directly from the model and DESIGN section 4, without the crate.
+/// `(A, B, v)` built directly from the model and docs/mpc.md#discretisation, without the crate.
 pub fn dense_abv(
     robot: &Robot<6, 8>,
     dt: f64,

@@ -70,8 +70,8 @@ impl<const N: usize, const M: usize> Body<N, M> {
     /// `tdot = M(x)^-1 (w_cables + g + w_ext - C t)` at the current state.
     ///
     /// `M(R) = T M_0 T^T` with `T = blkdiag(R, R)` and `M_0` the mass matrix at the
-    /// identity orientation (`c = R c_0`, `I_G = R I_0 R^T`, `c^ = R c_0^ R^T` in DESIGN
-    /// section 3), so `M^-1 = T M_0^-1 T^T` with `M_0^-1` computed once per payload: this
+    /// identity orientation (`c = R c_0`, `I_G = R I_0 R^T`, `c^ = R c_0^ R^T`, see
+    /// [the inertia terms](https://github.com/cdpr-rs/cdpr/blob/main/docs/dynamics.md#inertia-terms)), so `M^-1 = T M_0^-1 T^T` with `M_0^-1` computed once per payload: this
     /// replaces a 6x6 Cholesky per step by two rotations. The planar projection (rows x, y,
     /// wz) keeps the identity because `Rz` maps those rows onto themselves. Checked against
     /// `Robot::forward_dynamics` in the tests.

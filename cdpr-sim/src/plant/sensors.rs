@@ -21,7 +21,7 @@ pub struct LoadPinSettings<const M: usize> {
 }
 
 impl<const M: usize> Default for LoadPinSettings<M> {
-    /// 1 kHz, 1 N noise (DESIGN section 7), no bias.
+    /// 1 kHz, 1 N noise ([HRPCable's sensors](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md#sensors)), no bias.
     fn default() -> Self {
         LoadPinSettings { rate: 1000.0, noise_std: 1.0, bias: SVector::zeros() }
     }

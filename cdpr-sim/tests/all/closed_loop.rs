@@ -78,7 +78,7 @@ fn tension_step_settles_within_the_documented_time() {
     assert!(ts <= TUNED_SETTLING_TIME, "settled in {ts} s, documented {TUNED_SETTLING_TIME} s");
     // The documented figure is a measurement, not a loose bound.
     assert!(ts >= 0.8 * TUNED_SETTLING_TIME, "settled in {ts} s, far faster than documented");
-    // And the loop's gain matters: DESIGN's starting gains are slower.
+    // And the loop's gain matters: the starting proposal's gains (docs/tension-loop.md#starting-proposal) are slower.
     scenario.runner.tension_loop.proportional = 0.04;
     scenario.runner.tension_loop.integral = 0.75;
     let slow = simulate(&scenario, &Hover(x), &mut Step { before, after, at: 0.1 }).unwrap();
