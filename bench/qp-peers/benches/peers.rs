@@ -12,7 +12,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use cdpr_qp::{Method, Settings, Simd};
-use cdpr_qp_peers::{CdprQp, Clarabel, Peer, Scenario};
+use cdpr_qp_peers::{CdprQp, Clarabel, Peer, QpSequence};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
 fn bench_peer(
@@ -26,7 +26,7 @@ fn bench_peer(
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2));
     for &n in sizes {
-        let sc = Scenario::mpc(n / 8, 64, 1e6, 42);
+        let sc = QpSequence::mpc(n / 8, 64, 1e6, 42);
         let mut peer = make(n);
         let mut k = 0usize;
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {

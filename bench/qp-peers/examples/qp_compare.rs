@@ -9,7 +9,7 @@
 #![allow(missing_docs)]
 
 use cdpr_qp::{Method, Settings, Simd};
-use cdpr_qp_peers::{CdprQp, Clarabel, Peer, Scenario, reference, run};
+use cdpr_qp_peers::{CdprQp, Clarabel, Peer, QpSequence, reference, run};
 
 fn main() {
     let sizes: Vec<usize> = {
@@ -20,7 +20,7 @@ fn main() {
     println!("|---|---|---:|---:|---:|---:|");
     for n in sizes {
         let periods = if n <= 48 { 400 } else { 100 };
-        let sc = Scenario::mpc(n / 8, periods, 1e6, 42);
+        let sc = QpSequence::mpc(n / 8, periods, 1e6, 42);
         let refs: Vec<Vec<f64>> = sc
             .periods
             .iter()

@@ -1,7 +1,7 @@
 //! Peer-solver benchmarks for cdpr-qp (not published).
 //!
 //! This crate keeps Clarabel and OSQP out of the default build: it holds the
-//! MPC scenario generator, a high-accuracy reference, thin wrappers around
+//! generator of MPC-like QP sequences, a high-accuracy reference, thin wrappers around
 //! the peer solvers, a criterion bench (`benches/peers.rs`) and the
 //! `qp_compare` example that prints the comparison table.
 
@@ -51,7 +51,7 @@ pub struct Period {
 /// `d` tracks the wrench of a moving tension profile that leaves
 /// `[100, 400]` N part of the time, plus a pull of weight `r` to 250 N.
 #[derive(Debug, Clone)]
-pub struct Scenario {
+pub struct QpSequence {
     /// Number of variables.
     pub n: usize,
     /// Lower bounds (100 N).
@@ -62,7 +62,7 @@ pub struct Scenario {
     pub periods: Vec<Period>,
 }
 
-impl Scenario {
+impl QpSequence {
     /// Builds `periods` QPs for a horizon of `horizon` steps (`n = 8 horizon`).
     pub fn mpc(horizon: usize, periods: usize, kappa: f64, seed: u64) -> Self {
         let (m, n) = (6 * horizon, 8 * horizon);
@@ -237,7 +237,7 @@ pub struct Timed {
     pub iterations: usize,
 }
 
-/// A solver that can be run over a [`Scenario`].
+/// A solver that can be run over a [`QpSequence`].
 pub trait Peer {
     /// Display name.
     fn name(&self) -> String;
@@ -479,7 +479,7 @@ impl Peer for Osqp {
     }
 }
 
-/// Summary statistics of one solver over one scenario.
+/// Summary statistics of one solver over one QP sequence.
 #[derive(Debug, Clone)]
 pub struct Row {
     /// Solver name.
@@ -496,11 +496,11 @@ pub struct Row {
     pub max_err: f64,
 }
 
-/// Runs `peer` over the scenario `repeats` times (timings pooled) and
+/// Runs `peer` over the QP sequence `repeats` times (timings pooled) and
 /// compares with the references. The first period of each pass is a jump
 /// back to the start of the trajectory (a cold start in effect) and is left
 /// out of the timing statistics, not of the error.
-pub fn run(peer: &mut dyn Peer, sc: &Scenario, refs: &[Vec<f64>], repeats: usize) -> Row {
+pub fn run(peer: &mut dyn Peer, sc: &QpSequence, refs: &[Vec<f64>], repeats: usize) -> Row {
     let mut times = Vec::new();
     let mut iters = 0usize;
     let mut err = 0.0f64;
