@@ -130,6 +130,6 @@ pub use tension::{
     GenericTensionDistribution, TdMethod, TdResult, TdSettings, TdStatus, TensionDistribution,
 };
 pub use trajectory::{
-    FixedStepSamples, Path, PathBuilder, PointToPoint, Reference, TrajectorySample,
+    FixedStepSamples, PointToPoint, Reference, TrajectorySample, WaypointPath, WaypointPathBuilder,
     fixed_step_samples, reference_window,
 };

@@ -152,7 +152,8 @@ impl<const N: usize> Reference<N> for PointToPoint<N> {
     }
 }
 
-/// A piece of a [`Path`]: a quintic move or a dwell (a move whose start equals its end).
+/// A piece of a [`WaypointPath`]: a quintic move or a dwell (a move whose start equals
+/// its end).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Piece<const N: usize> {
     motion: PointToPoint<N>,
@@ -160,17 +161,18 @@ struct Piece<const N: usize> {
 }
 
 /// A multi-waypoint path: quintic segments with per-segment durations and dwells
-/// (DESIGN section 8). Build it with [`Path::builder`]; sampling allocates nothing.
+/// (DESIGN section 8). Build it with [`WaypointPath::builder`]; sampling allocates
+/// nothing. (Named for what it is, so that it never shadows `std::path::Path`.)
 ///
 /// The paper's pick-and-place path (experiment 1) at fixed orientation:
 ///
 /// ```
-/// use cdpr_kinematics::trajectory::{Path, Reference};
+/// use cdpr_kinematics::trajectory::{WaypointPath, Reference};
 /// use cdpr_model::MotionPattern;
 /// use nalgebra::SVector;
 ///
 /// let p = |x: f64, z: f64| SVector::<f64, 6>::new(x, 0.0, z, 0.0, 0.0, 0.0);
-/// let path = Path::builder(MotionPattern::Spatial, p(0.0, 1.0))
+/// let path = WaypointPath::builder(MotionPattern::Spatial, p(0.0, 1.0))
 ///     .dwell(2.0)
 ///     .segment(p(-1.5, 1.5), 6.0).dwell(2.0)
 ///     .segment(p(-1.5, 0.9), 4.0).dwell(2.0)
@@ -183,17 +185,17 @@ struct Piece<const N: usize> {
 /// assert_eq!(path.sample(5.0).pose, p(-0.75, 1.25)); // half-way through segment 1
 /// ```
 #[derive(Debug, Clone, PartialEq)]
-pub struct Path<const N: usize> {
+pub struct WaypointPath<const N: usize> {
     pattern: MotionPattern,
     start: SVector<f64, N>,
     pieces: Vec<Piece<N>>,
     duration: f64,
 }
 
-impl<const N: usize> Path<N> {
+impl<const N: usize> WaypointPath<N> {
     /// Starts a path at `start` (time 0).
-    pub fn builder(pattern: MotionPattern, start: SVector<f64, N>) -> PathBuilder<N> {
-        PathBuilder::new(pattern, start)
+    pub fn builder(pattern: MotionPattern, start: SVector<f64, N>) -> WaypointPathBuilder<N> {
+        WaypointPathBuilder::new(pattern, start)
     }
 
     /// The motion pattern.
@@ -218,7 +220,7 @@ impl<const N: usize> Path<N> {
     }
 }
 
-impl<const N: usize> Reference<N> for Path<N> {
+impl<const N: usize> Reference<N> for WaypointPath<N> {
     fn sample(&self, time: f64) -> TrajectorySample<N> {
         // The last piece starting at or before `time`.
         let idx = self.pieces.partition_point(|p| p.motion.start_time <= time);
@@ -240,23 +242,23 @@ impl<const N: usize> Reference<N> for Path<N> {
     }
 }
 
-/// Builds a [`Path`]: `segment(pose, duration)` appends a quintic move from the current
-/// pose, `dwell(duration)` holds it. The first error is kept and returned by
-/// [`PathBuilder::build`].
+/// Builds a [`WaypointPath`]: `segment(pose, duration)` appends a quintic move from the
+/// current pose, `dwell(duration)` holds it. The first error is kept and returned by
+/// [`WaypointPathBuilder::build`].
 #[derive(Debug, Clone)]
-pub struct PathBuilder<const N: usize> {
-    path: Path<N>,
+pub struct WaypointPathBuilder<const N: usize> {
+    path: WaypointPath<N>,
     current: SVector<f64, N>,
     error: Option<KinematicsError>,
 }
 
-impl<const N: usize> PathBuilder<N> {
+impl<const N: usize> WaypointPathBuilder<N> {
     /// Starts at `start`.
     pub fn new(pattern: MotionPattern, start: SVector<f64, N>) -> Self {
         let error =
             check_pattern::<N>(pattern).and_then(|_| check_finite("start", start.iter())).err();
-        PathBuilder {
-            path: Path { pattern, start, pieces: Vec::new(), duration: 0.0 },
+        WaypointPathBuilder {
+            path: WaypointPath { pattern, start, pieces: Vec::new(), duration: 0.0 },
             current: start,
             error,
         }
@@ -301,7 +303,7 @@ impl<const N: usize> PathBuilder<N> {
     }
 
     /// The path, or the first error met while building.
-    pub fn build(self) -> Result<Path<N>> {
+    pub fn build(self) -> Result<WaypointPath<N>> {
         match self.error {
             Some(e) => Err(e),
             None => Ok(self.path),

@@ -11,7 +11,7 @@
 
 use std::time::Instant;
 
-use cdpr_kinematics::trajectory::Path;
+use cdpr_kinematics::trajectory::WaypointPath;
 use cdpr_model::{MotionPattern, presets};
 use cdpr_mpc::Mpc;
 use cdpr_sim::{PlantSettings, SimPlant, SimulationSettings, Timing, simulate};
@@ -27,7 +27,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path = Path::builder(MotionPattern::Spatial, pose(0.0, 1.0))
+    let path = WaypointPath::builder(MotionPattern::Spatial, pose(0.0, 1.0))
         .dwell(2.0)
         .segment(pose(-1.5, 1.5), 6.0)
         .dwell(2.0)

@@ -4,7 +4,7 @@
 //! cargo run --release -p cdpr-sim --example quickstart
 //! ```
 
-use cdpr_kinematics::trajectory::Path;
+use cdpr_kinematics::trajectory::WaypointPath;
 use cdpr_model::{MotionPattern, presets};
 use cdpr_mpc::Mpc;
 use cdpr_sim::{Fault, Payload, PlantEvent, PlantSettings, SimulationSettings, simulate};
@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, SVector, Vector3};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let p = |x: f64, z: f64| SVector::<f64, 6>::new(x, 0.0, z, 0.0, 0.0, 0.0);
-    let path = Path::builder(MotionPattern::Spatial, p(0.0, 1.0))
+    let path = WaypointPath::builder(MotionPattern::Spatial, p(0.0, 1.0))
         .dwell(1.0)
         .segment(p(-0.5, 1.2), 3.0)
         .dwell(1.0)

@@ -3,7 +3,7 @@
 //! whose fields are those of `summary.json`. The engine behind
 //! `examples/hrpcable_pick_place`, `cdpr simulate` and the Python package.
 
-use cdpr_kinematics::trajectory::Path;
+use cdpr_kinematics::trajectory::WaypointPath;
 use cdpr_model::{MotionPattern, Robot, RobotModel};
 use cdpr_mpc::{ComputedTorque, ComputedTorqueSettings, Mpc, MpcSettings};
 use nalgebra::{Matrix3, SVector, Vector3};
@@ -175,9 +175,10 @@ fn pose_vector<const N: usize>(
 pub fn build_path<const N: usize>(
     pattern: MotionPattern,
     scenario: &Scenario,
-) -> Result<Path<N>, ScenarioError> {
-    let mut builder = Path::builder(pattern, pose_vector::<N>(&scenario.start, || "start".into())?)
-        .dwell(scenario.initial_dwell);
+) -> Result<WaypointPath<N>, ScenarioError> {
+    let mut builder =
+        WaypointPath::builder(pattern, pose_vector::<N>(&scenario.start, || "start".into())?)
+            .dwell(scenario.initial_dwell);
     for (k, s) in scenario.segments.iter().enumerate() {
         let to = pose_vector::<N>(&s.to, || format!("segments[{k}].to"))?;
         builder = builder.segment(to, s.duration).dwell(s.dwell);

@@ -54,7 +54,7 @@
 //! Any other field is refused, and so is a value out of its range (a negative time, a
 //! cable 0, a code beyond 0xFFFF), with an error naming the field.
 
-use std::path::{Path as FsPath, PathBuf};
+use std::path::{Path, PathBuf};
 
 use cdpr_kinematics::KinematicsError;
 use serde::{Deserialize, Serialize};
@@ -483,7 +483,7 @@ impl Scenario {
     }
 
     /// Reads and checks a scenario file.
-    pub fn load(path: &FsPath) -> Result<Self, ScenarioError> {
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path)
             .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
         let s: Scenario = toml::from_str(&text)
@@ -499,7 +499,7 @@ impl Scenario {
     pub fn from_spec(spec: &str) -> Result<Self, ScenarioError> {
         match Scenario::builtin(spec) {
             Some(s) => Ok(s),
-            None if FsPath::new(spec).exists() => Scenario::load(FsPath::new(spec)),
+            None if Path::new(spec).exists() => Scenario::load(Path::new(spec)),
             None => Err(ScenarioError::Unknown { spec: spec.to_string() }),
         }
     }

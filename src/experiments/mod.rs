@@ -5,7 +5,7 @@
 pub mod figures;
 pub mod report;
 
-use std::path::{Path as FsPath, PathBuf};
+use std::path::{Path, PathBuf};
 
 use cdpr_hw::RunSummary;
 use cdpr_model::{FixedSizeVisitor, FixedSizes, MotionPattern, Robot, RobotModel, StandardSizes};
@@ -75,7 +75,7 @@ impl RunFlags {
 
 /// Writes the figures of one run (pose and error over time, tensions with limits).
 pub fn write_run_figures<const N: usize, const M: usize>(
-    dir: &FsPath,
+    dir: &Path,
     report: &RunReport,
     summary: &RunSummary<N, M>,
     pattern: MotionPattern,
@@ -284,7 +284,7 @@ struct RunAndPlot<'a> {
     scenario: &'a Scenario,
     controller: ControllerKind,
     options: &'a ExperimentSettings,
-    dir: &'a FsPath,
+    dir: &'a Path,
     pattern: MotionPattern,
 }
 
@@ -305,7 +305,7 @@ fn run_and_plot<const N: usize, const M: usize>(
     scenario: &Scenario,
     controller: ControllerKind,
     options: &ExperimentSettings,
-    dir: &FsPath,
+    dir: &Path,
     pattern: MotionPattern,
 ) -> Result<(RunReport, Vec<PathBuf>, PathTrace), String> {
     let (report, summary) = run_fixed::<N, M>(robot.model(), scenario, controller, options)
@@ -325,7 +325,7 @@ fn write_path_figure(
     model: &RobotModel,
     scenario: &Scenario,
     traces: &[(ControllerKind, PathTrace)],
-    dir: &FsPath,
+    dir: &Path,
 ) -> Result<Option<PathBuf>, String> {
     let Some((_, (desired, actual))) = traces.iter().find(|(c, _)| *c == ControllerKind::Mpc)
     else {

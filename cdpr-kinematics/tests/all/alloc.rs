@@ -6,7 +6,7 @@
 //! of the binary may run meanwhile.
 
 use crate::common::{Rng, hrp_pose, hrpcable_with_pulleys};
-use cdpr_kinematics::trajectory::Path;
+use cdpr_kinematics::trajectory::WaypointPath;
 use cdpr_kinematics::{
     ForwardKinematics, KinematicModel, Reference, TdMethod, TensionDistribution, cable_geometry,
     cable_kinematics, cable_lengths, estimate_twist, length_jacobian, reference_window,
@@ -27,7 +27,7 @@ fn the_fixed_size_path_does_not_allocate() {
         poses.iter().map(|x| cable_lengths(&robot, KinematicModel::Point, x).unwrap()).collect();
     let singular = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0);
     let p = |x: f64, z: f64| SVector::<f64, 6>::new(x, 0.0, z, 0.0, 0.0, 0.0);
-    let path = Path::builder(MotionPattern::Spatial, p(0.0, 1.0))
+    let path = WaypointPath::builder(MotionPattern::Spatial, p(0.0, 1.0))
         .dwell(2.0)
         .segment(p(-1.5, 1.5), 6.0)
         .build()

@@ -5,7 +5,7 @@
 use crate::common::rotation_xyz;
 use cdpr_kinematics::KinematicsError;
 use cdpr_kinematics::trajectory::{
-    Path, PointToPoint, Reference, fixed_step_samples, quintic_blend, reference_window,
+    PointToPoint, Reference, WaypointPath, fixed_step_samples, quintic_blend, reference_window,
 };
 use cdpr_model::MotionPattern;
 use nalgebra::{Matrix3, SVector, Vector3};
@@ -77,9 +77,9 @@ fn twist_and_twist_rate_are_consistent_with_the_pose() {
     }
 }
 
-fn pick_and_place() -> Path<6> {
+fn pick_and_place() -> WaypointPath<6> {
     let p = |x: f64, z: f64| pose6([x, 0.0, z, 0.0, 0.0, 0.0]);
-    Path::builder(MotionPattern::Spatial, p(0.0, 1.0))
+    WaypointPath::builder(MotionPattern::Spatial, p(0.0, 1.0))
         .dwell(2.0)
         .segment(p(-1.5, 1.5), 6.0)
         .dwell(2.0)
@@ -121,7 +121,7 @@ fn the_design_paths_have_the_right_timing() {
     assert!((s.twist[0] - 15.0 / 8.0 * 3.0 / 8.0).abs() < 1e-12);
     // Experiment 3: the vertical payload path.
     let z = |z: f64| pose6([0.0, 0.0, z, 0.0, 0.0, 0.0]);
-    let vertical = Path::builder(MotionPattern::Spatial, z(1.2))
+    let vertical = WaypointPath::builder(MotionPattern::Spatial, z(1.2))
         .dwell(2.0)
         .segment(z(0.8), 5.0)
         .dwell(4.0)
@@ -137,7 +137,7 @@ fn the_design_paths_have_the_right_timing() {
 #[test]
 fn builder_reports_the_first_bad_value() {
     let x = pose6([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
-    let err = Path::builder(MotionPattern::Spatial, x)
+    let err = WaypointPath::builder(MotionPattern::Spatial, x)
         .segment(x, -1.0)
         .dwell(f64::NAN)
         .build()
@@ -145,14 +145,15 @@ fn builder_reports_the_first_bad_value() {
     assert!(
         matches!(err, KinematicsError::InvalidParameter { field: "segment.duration", value, .. } if value == -1.0)
     );
-    let err = Path::builder(MotionPattern::Spatial, x).dwell(-2.0).build().unwrap_err();
+    let err = WaypointPath::builder(MotionPattern::Spatial, x).dwell(-2.0).build().unwrap_err();
     assert!(matches!(err, KinematicsError::InvalidParameter { field: "dwell", .. }));
     let mut bad = x;
     bad[2] = f64::INFINITY;
-    let err = Path::builder(MotionPattern::Spatial, x).segment(bad, 1.0).build().unwrap_err();
+    let err =
+        WaypointPath::builder(MotionPattern::Spatial, x).segment(bad, 1.0).build().unwrap_err();
     assert!(matches!(err, KinematicsError::NonFinite { field: "segment.pose", index: 2, .. }));
     // A pattern whose dof is not N.
-    let err = Path::builder(MotionPattern::Planar, x).build().unwrap_err();
+    let err = WaypointPath::builder(MotionPattern::Planar, x).build().unwrap_err();
     assert!(matches!(err, KinematicsError::Dimension { .. }));
 }
 

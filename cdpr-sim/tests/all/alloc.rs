@@ -4,7 +4,7 @@
 use crate::common::*;
 use cdpr_hw::{ConstantTensions, CsvLog, ManualClock, Observers, Runner, RunnerSettings};
 use cdpr_kinematics::control::Controller;
-use cdpr_kinematics::trajectory::Path;
+use cdpr_kinematics::trajectory::WaypointPath;
 use cdpr_model::MotionPattern;
 use cdpr_mpc::Mpc;
 use cdpr_sim::{
@@ -47,7 +47,7 @@ fn measure_ticks<C: Controller<6, 8>>(controller: &mut C) -> u64 {
         controller.name()
     ));
     let mut observers = Observers::new(&runner, 1.0, true, Some(&log)).unwrap();
-    let path = Path::builder(MotionPattern::Spatial, start())
+    let path = WaypointPath::builder(MotionPattern::Spatial, start())
         .dwell(0.05)
         .segment(X::new(0.01, 0.0, 1.01, 0.0, 0.0, 0.0), 0.3)
         .build()

@@ -9,7 +9,7 @@ use cdpr_hw::{
 };
 use cdpr_kinematics::control::{ControlError, Controller, ControllerInput, ControllerOutput};
 use cdpr_kinematics::equilibrium::null_space_step;
-use cdpr_kinematics::trajectory::{Path, Reference};
+use cdpr_kinematics::trajectory::{Reference, WaypointPath};
 use cdpr_model::MotionPattern;
 use cdpr_mpc::Mpc;
 use cdpr_sim::{
@@ -318,9 +318,9 @@ fn real_time_mode_measures_latency_jitter_and_overruns_without_real_time() {
     assert!(trip.time < 0.01);
 }
 
-fn pick_path() -> Path<6> {
+fn pick_path() -> WaypointPath<6> {
     let p = |x: f64, z: f64| X::new(x, 0.0, z, 0.0, 0.0, 0.0);
-    Path::builder(MotionPattern::Spatial, p(0.0, 1.0))
+    WaypointPath::builder(MotionPattern::Spatial, p(0.0, 1.0))
         .dwell(0.5)
         .segment(p(-0.3, 1.1), 2.0)
         .dwell(1.0)
