@@ -81,7 +81,13 @@ pub enum ControlError {
         /// Why.
         reason: &'static str,
     },
-    /// The model could not be evaluated (e.g. a singular pose).
+    /// The model could not be evaluated at the state (the Euler singularity, a mass
+    /// matrix that is not positive definite). Carries numbers only: the per-tick failure
+    /// allocates nothing.
+    #[error(transparent)]
+    Singularity(#[from] cdpr_model::SingularityError),
+    /// The model is invalid for this controller (for controllers that build or check one
+    /// while stepping).
     #[error(transparent)]
     Model(#[from] cdpr_model::ModelError),
     /// The QP solver rejected its problem or failed to factorise it.

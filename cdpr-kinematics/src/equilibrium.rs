@@ -77,7 +77,7 @@ pub fn null_space_step<const N: usize, const M: usize>(
     let w = robot.wrench_matrix(pose);
     let ones = SVector::<f64, M>::repeat(1.0);
     // A failed Cholesky of W W^T is a rank-deficient W: no projection, an answer.
-    let Ok(y) = cdpr_model::solve_spd(w * w.transpose(), &(w * ones)) else {
+    let Some(y) = cdpr_model::solve_spd(w * w.transpose(), &(w * ones)) else {
         return Ok(None);
     };
     let direction = ones - w.transpose() * y;

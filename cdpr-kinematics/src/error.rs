@@ -3,10 +3,17 @@
 //! Every variant names the cable, field or value at fault. Cables are reported counting
 //! from 1 (as model files and papers do) and stored counting from 0.
 //!
+//! The conventions are those of `cdpr-qp`'s `QpError`: one `#[non_exhaustive]` enum; a
+//! wrapped error comes through `#[from]` and is not printed again in the variant's own
+//! message (`#[error(transparent)]` shows the inner message once and forwards its
+//! source); and the failures of the per-tick functions (IK, W, FK, tension distribution,
+//! twist estimation) carry `&'static str` names, indices and numbers, never a `String`
+//! built for the occasion, so that failing allocates nothing.
+//!
 //! Answers such as "no feasible tensions" or "FK did not converge" are not errors: they
 //! come back in the result's status.
 
-use cdpr_model::ModelError;
+use cdpr_model::{ModelError, SingularityError};
 use cdpr_qp::QpError;
 
 /// Errors of the kinematics, trajectory and tension-distribution functions.
@@ -107,7 +114,17 @@ pub enum KinematicsError {
         /// Why.
         reason: &'static str,
     },
-    /// An error of the robot model (Euler singularity, invalid model, ...).
+    /// A matrix that must have full rank does not at this pose (for example `W` when a
+    /// twist is estimated from cable velocities: the twist is then not observable).
+    #[error("{matrix} is rank deficient at this pose")]
+    RankDeficient {
+        /// The matrix (`"W"`).
+        matrix: &'static str,
+    },
+    /// The robot could not be evaluated at the state (the Euler singularity, ...).
+    #[error(transparent)]
+    Singularity(#[from] SingularityError),
+    /// An error of the robot model (an invalid model, a size that does not fit, ...).
     #[error(transparent)]
     Model(#[from] ModelError),
     /// An error of the QP solver (bad input; infeasibility is not an error).

@@ -320,7 +320,7 @@ fn wrap_pose<const N: usize>(pattern: MotionPattern, x: &mut SVector<f64, N>) {
 /// The twist `t` that best explains the cable velocities `ldot` at pose `x`:
 /// the least-squares solution of `-W^T t = ldot` (QR).
 ///
-/// Fails with [`KinematicsError::InvalidParameter`] when W is rank deficient (a singular
+/// Fails with [`KinematicsError::RankDeficient`] when W is rank deficient (a singular
 /// pose, where the twist is not observable from the cables).
 pub fn estimate_twist<const N: usize, M: Dim>(
     robot: &GenericRobot<N, M>,
@@ -337,11 +337,7 @@ where
     let a: OMatrix<f64, M, Const<N>> = -w.transpose();
     let qr = Qr::<M, Const<N>>::new(a);
     if !qr.is_full_rank(RANK_TOLERANCE) {
-        return Err(KinematicsError::InvalidParameter {
-            field: "pose",
-            value: f64::NAN,
-            reason: "the wrench matrix is rank deficient here; the twist is not observable",
-        });
+        return Err(KinematicsError::RankDeficient { matrix: "W" });
     }
     Ok(qr.solve_least_squares(cable_velocities))
 }

@@ -1,7 +1,14 @@
-//! The crate's error type.
+//! The crate's error types.
 //!
-//! [`ModelError`] is opaque in the style of `urdf-rs`: match on [`ModelError::kind`] and
-//! read the context through accessors, so the context can grow without breaking users.
+//! [`ModelError`] is the error of building, validating and loading a model. It is opaque
+//! in the style of `urdf-rs`: match on [`ModelError::kind`] and read the context through
+//! accessors, so the context can grow without breaking users. It allocates (a file name,
+//! a field path, a detail), which is fine where models are read and built.
+//!
+//! [`SingularityError`] is the error of evaluating a built robot at a state (the pose
+//! rates, the forward dynamics), on the per-tick path of controllers and simulators. It
+//! follows the workspace convention of `cdpr-qp`: a `#[non_exhaustive]` enum carrying
+//! numbers only, `Copy`, so that a failure there allocates nothing.
 
 use alloc::boxed::Box;
 use alloc::string::String;
@@ -181,6 +188,37 @@ impl fmt::Display for ModelError {
 }
 
 impl core::error::Error for ModelError {}
+
+/// A state at which a built robot cannot be evaluated. Carries numbers only (`Copy`), so
+/// that the per-tick path allocates nothing when it fails.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SingularityError {
+    /// The Euler XYZ singularity `cos(beta) = 0`, where the Euler rates of an angular
+    /// velocity are undefined.
+    #[error("pose at the Euler XYZ singularity: beta = {beta} rad, cos(beta) = 0")]
+    EulerAngles {
+        /// The pose's `beta` (rad).
+        beta: f64,
+    },
+    /// The mass matrix is not positive definite (to working precision).
+    #[error("mass matrix is not positive definite")]
+    MassMatrix,
+}
+
+impl From<SingularityError> for ModelError {
+    /// The same failure as a [`ModelError`] ([`ErrorKind::Singularity`] naming `pose.beta`,
+    /// or [`ErrorKind::SingularMassMatrix`]), for code that reports model errors.
+    fn from(e: SingularityError) -> Self {
+        match e {
+            SingularityError::EulerAngles { beta } => ModelError::new(ErrorKind::Singularity)
+                .with_field("pose.beta")
+                .with_value(beta)
+                .with_detail("Euler XYZ singularity: cos(beta) = 0"),
+            SingularityError::MassMatrix => ModelError::new(ErrorKind::SingularMassMatrix),
+        }
+    }
+}
 
 /// Shorthand for results of this crate.
 pub type Result<T, E = ModelError> = core::result::Result<T, E>;

@@ -77,7 +77,7 @@ pub mod io;
 pub mod presets;
 
 pub use dispatch::{FixedSizeVisitor, FixedSizes, StandardSizes, Visit};
-pub use error::{ErrorKind, ModelError, Result};
+pub use error::{ErrorKind, ModelError, Result, SingularityError};
 pub use model::{
     Cable, CableProperties, Platform, PlatformShape, Pulley, RobotModel, STANDARD_GRAVITY, Winch,
 };

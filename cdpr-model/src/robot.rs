@@ -13,7 +13,7 @@ use nalgebra::{
     Const, DefaultAllocator, Dim, Dyn, Matrix3, OMatrix, OVector, SMatrix, SVector, U1, Vector3,
 };
 
-use crate::error::{ErrorKind, ModelError, Result};
+use crate::error::{ErrorKind, ModelError, Result, SingularityError};
 use crate::model::RobotModel;
 use crate::pattern::MotionPattern;
 use crate::pose::{euler_rate_matrix, rot_z, rotation_from_euler_xyz, skew};
@@ -376,17 +376,18 @@ where
         self.dynamics(x, &SVector::zeros()).gravity
     }
 
-    /// Forward dynamics `tdot = M^-1 (W tau + g + w_ext - C t)`.
+    /// Forward dynamics `tdot = M^-1 (W tau + g + w_ext - C t)`. Fails with
+    /// [`SingularityError::MassMatrix`] when `M(x)` is not positive definite.
     pub fn forward_dynamics(
         &self,
         x: &SVector<f64, N>,
         t: &SVector<f64, N>,
         tau: &CableVector<M>,
         w_ext: &SVector<f64, N>,
-    ) -> Result<SVector<f64, N>> {
+    ) -> core::result::Result<SVector<f64, N>, SingularityError> {
         let d = self.dynamics(x, t);
         let rhs = self.wrench_matrix(x) * tau + d.gravity + w_ext - d.coriolis;
-        solve_spd(d.mass, &rhs)
+        solve_spd(d.mass, &rhs).ok_or(SingularityError::MassMatrix)
     }
 
     /// The matrix `T(psi)` with `t = T xdot` (identity for planar and translational robots).
@@ -399,30 +400,30 @@ where
         t
     }
 
-    /// `xdot = T(psi)^-1 t`. Fails at the Euler singularity `cos beta = 0`.
-    pub fn pose_rate(&self, x: &SVector<f64, N>, t: &SVector<f64, N>) -> Result<SVector<f64, N>> {
+    /// `xdot = T(psi)^-1 t`. Fails with [`SingularityError::EulerAngles`] at the Euler
+    /// singularity `cos beta = 0`.
+    pub fn pose_rate(
+        &self,
+        x: &SVector<f64, N>,
+        t: &SVector<f64, N>,
+    ) -> core::result::Result<SVector<f64, N>, SingularityError> {
         let mut xdot = *t;
         if self.model.motion_pattern == MotionPattern::Spatial {
             let psi = Vector3::new(x[3], x[4], x[5]);
             let omega = Vector3::new(t[3], t[4], t[5]);
-            let rates =
-                crate::pose::euler_rates_from_angular_velocity(&psi, &omega).ok_or_else(|| {
-                    ModelError::new(ErrorKind::Singularity)
-                        .with_field("pose.beta")
-                        .with_value(x[4])
-                        .with_detail("Euler XYZ singularity: cos(beta) = 0")
-                })?;
+            let rates = crate::pose::euler_rates_from_angular_velocity(&psi, &omega)
+                .ok_or(SingularityError::EulerAngles { beta: x[4] })?;
             xdot.fixed_rows_mut::<3>(3).copy_from(&rates);
         }
         Ok(xdot)
     }
 }
 
-/// Solves `A z = b` for a symmetric positive definite `A` by Cholesky.
+/// Solves `A z = b` for a symmetric positive definite `A` by Cholesky; `None` when `A`
+/// is not positive definite (to working precision).
 pub fn solve_spd<const N: usize>(
     a: SMatrix<f64, N, N>,
     b: &SVector<f64, N>,
-) -> Result<SVector<f64, N>> {
-    let chol = a.cholesky().ok_or_else(|| ModelError::new(ErrorKind::SingularMassMatrix))?;
-    Ok(chol.solve(b))
+) -> Option<SVector<f64, N>> {
+    a.cholesky().map(|chol| chol.solve(b))
 }

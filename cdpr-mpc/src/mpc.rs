@@ -8,7 +8,7 @@ use cdpr_qp::{BoxQp, QpSolver, Settings as QpSettings, Status, WarmStart};
 use nalgebra::SVector;
 
 use crate::condense::Condenser;
-use crate::prediction::{HorizonCoefficients, Linearisation, all_finite, non_finite_model};
+use crate::prediction::{HorizonCoefficients, Linearisation, all_finite};
 use crate::settings::{MpcSettings, PreviousTensions, SettingsError};
 use cdpr_kinematics::control::{
     ControlError, Controller, ControllerInput, ControllerOutput, SolveStatus,
@@ -197,14 +197,14 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
             return Err(ControlError::NonFiniteState { field: "twist" });
         }
         let lin = Linearisation::new(&self.robot, self.settings.dt, pose, twist)
-            .map_err(ControlError::Model)?;
+            .map_err(ControlError::Singularity)?;
         let finite = all_finite(lin.bx.as_slice())
             && all_finite(lin.bt.as_slice())
             && all_finite(lin.vx.as_slice())
             && all_finite(lin.vt.as_slice())
             && all_finite(lin.pose_rate.as_slice());
         if !finite {
-            return Err(ControlError::Model(non_finite_model("linearisation")));
+            return Err(ControlError::NonFiniteOutput { what: "linearisation" });
         }
         Ok(self.lin.insert(lin))
     }

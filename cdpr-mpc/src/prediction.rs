@@ -32,7 +32,7 @@
 
 use alloc::vec;
 use alloc::vec::Vec;
-use cdpr_model::{ErrorKind, ModelError, MotionPattern, Robot};
+use cdpr_model::{MotionPattern, Robot, SingularityError};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
 /// The tabulated scalars `a_kj`, `b_kj` of `E(k, j) = [a_kj Bx; b_kj Bt]`.
@@ -134,7 +134,7 @@ impl<const N: usize, const M: usize> Linearisation<N, M> {
         dt: f64,
         x: &SVector<f64, N>,
         t: &SVector<f64, N>,
-    ) -> Result<Self, ModelError> {
+    ) -> Result<Self, SingularityError> {
         // pose_rate carries the model's singularity test and error.
         let pose_rate = robot.pose_rate(x, t)?;
         // T = blkdiag(I3, S) for spatial robots and I otherwise, so only S is inverted.
@@ -144,15 +144,12 @@ impl<const N: usize, const M: usize> Linearisation<N, M> {
                 .fixed_view::<3, 3>(3, 3)
                 .into_owned()
                 .try_inverse()
-                .ok_or_else(|| ModelError::new(ErrorKind::Singularity).with_field("pose"))?;
+                .ok_or(SingularityError::EulerAngles { beta: x[4] })?;
             pose_rate_map.fixed_view_mut::<3, 3>(3, 3).copy_from(&s_inv);
         }
         let dynamics = robot.dynamics(x, t);
         let w = robot.wrench_matrix(x);
-        let chol = dynamics
-            .mass
-            .cholesky()
-            .ok_or_else(|| ModelError::new(ErrorKind::SingularMassMatrix))?;
+        let chol = dynamics.mass.cholesky().ok_or(SingularityError::MassMatrix)?;
         let g = chol.solve(&w);
         let h = chol.solve(&(dynamics.gravity - dynamics.coriolis));
         let bt = g * dt;
@@ -239,9 +236,4 @@ impl<const N: usize, const M: usize> Linearisation<N, M> {
 /// Checks a vector for NaN and infinities.
 pub(crate) fn all_finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
-}
-
-/// The error of a model evaluation that produced non-finite numbers.
-pub(crate) fn non_finite_model(field: &'static str) -> ModelError {
-    ModelError::new(ErrorKind::NonFinite).with_field(field)
 }

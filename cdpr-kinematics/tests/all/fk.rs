@@ -193,3 +193,19 @@ fn wirex_hrpcables_round_trip() {
         assert!(sol.converged() && (sol.pose - truth).amax() < 1e-7, "{sol:?}");
     }
 }
+
+#[test]
+fn a_twist_that_the_cables_do_not_see_is_a_typed_error() {
+    // The tripod's point platform in the plane of its anchors: every cable is horizontal,
+    // W has rank 2, and a vertical velocity changes no length.
+    let robot = Robot::<3, 3>::new(crate::common::tripod3()).unwrap();
+    let x = SVector::<f64, 3>::new(0.0, 0.0, 2.0);
+    let err = estimate_twist(&robot, KinematicModel::Point, &x, &SVector::zeros()).unwrap_err();
+    assert_eq!(err, KinematicsError::RankDeficient { matrix: "W" });
+    // Below the plane the twist is observable again.
+    let below = SVector::<f64, 3>::new(0.0, 0.0, 1.0);
+    let t = SVector::<f64, 3>::new(0.1, -0.2, 0.3);
+    let ldot = cable_velocities(&robot, KinematicModel::Point, &below, &t).unwrap();
+    let est = estimate_twist(&robot, KinematicModel::Point, &below, &ldot).unwrap();
+    assert!((est - t).amax() < 1e-12, "{est}");
+}

@@ -1,6 +1,6 @@
 //! The per-tick math allocates nothing.
 
-use cdpr_model::{Robot, presets};
+use cdpr_model::{Robot, SingularityError, presets};
 use nalgebra::SVector;
 
 #[test]
@@ -26,4 +26,20 @@ fn wrench_matrix_and_dynamics_do_not_allocate() {
     });
     assert!(sink.is_finite());
     assert_eq!(info.count_total, 0, "the per-tick path allocated {} times", info.count_total);
+}
+
+#[test]
+fn a_singular_pose_fails_without_allocating() {
+    let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
+    let beta = core::f64::consts::FRAC_PI_2;
+    let x = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.3, beta, -0.2);
+    let t = SVector::<f64, 6>::new(0.0, 0.0, 0.0, 0.1, 0.2, 0.3);
+    let mut failures = Vec::with_capacity(10);
+    let info = allocation_counter::measure(|| {
+        for _ in 0..10 {
+            failures.push(robot.pose_rate(&x, &t).unwrap_err());
+        }
+    });
+    assert_eq!(info.count_total, 0, "the failure allocated {} times", info.count_total);
+    assert!(failures.iter().all(|e| *e == SingularityError::EulerAngles { beta }), "{failures:?}");
 }

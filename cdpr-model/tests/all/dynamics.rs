@@ -245,3 +245,33 @@ fn gravity_wrench_is_design_section_3() {
     let expected = V6::new(0.0, 0.0, -mg, -mg * c.y, mg * c.x, 0.0);
     assert!((robot.gravity_wrench(&q) - expected).amax() < 1e-12);
 }
+
+#[test]
+fn pose_rates_fail_at_the_euler_singularity_only_and_name_beta() {
+    let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
+    let t = V6::new(0.1, -0.2, 0.3, 0.4, -0.5, 0.6);
+    // Near the singularity the rates exist and map back onto the angular velocity.
+    let near = V6::new(0.0, 0.0, 1.0, 0.2, core::f64::consts::FRAC_PI_2 - 1e-6, 0.1);
+    let xdot = robot.pose_rate(&near, &t).unwrap();
+    let omega = rate_axes(&near) * Vector3::new(xdot[3], xdot[4], xdot[5]);
+    assert!((omega - Vector3::new(t[3], t[4], t[5])).norm() < 1e-9 * xdot.norm(), "{omega}");
+    for beta in [core::f64::consts::FRAC_PI_2, -core::f64::consts::FRAC_PI_2] {
+        let x = V6::new(0.0, 0.0, 1.0, 0.2, beta, 0.1);
+        let err = robot.pose_rate(&x, &t).unwrap_err();
+        assert_eq!(err, cdpr_model::SingularityError::EulerAngles { beta });
+        // Reported as a model error, the failure keeps its kind, field and value.
+        let model_error = cdpr_model::ModelError::from(err);
+        assert_eq!(model_error.kind(), cdpr_model::ErrorKind::Singularity);
+        assert_eq!((model_error.field(), model_error.value()), (Some("pose.beta"), Some(beta)));
+    }
+}
+
+#[test]
+fn solve_spd_refuses_a_matrix_that_is_not_positive_definite() {
+    let b = SVector::<f64, 2>::new(1.0, 2.0);
+    let spd = SMatrix::<f64, 2, 2>::new(4.0, 1.0, 1.0, 3.0);
+    let z = cdpr_model::solve_spd(spd, &b).unwrap();
+    assert!((spd * z - b).norm() < 1e-14);
+    let indefinite = SMatrix::<f64, 2, 2>::new(1.0, 2.0, 2.0, 1.0);
+    assert_eq!(cdpr_model::solve_spd(indefinite, &b), None);
+}

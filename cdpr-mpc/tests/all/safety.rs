@@ -2,6 +2,7 @@
 //! input and settings, the iteration limit flagged, no allocation per step.
 
 use crate::common::*;
+use cdpr_model::SingularityError;
 use cdpr_mpc::{
     ControlError, Controller, ControllerInput, LimitProblem, Mpc, MpcSettings, PreviousTensions,
     SettingsError, SolveStatus,
@@ -108,7 +109,7 @@ fn non_finite_input_is_an_error_and_safe_hold_gives_the_last_command() {
     let singular = V6::new(0.0, 0.0, 1.0, 0.0, core::f64::consts::FRAC_PI_2, 0.0);
     assert!(matches!(
         mpc.solve_step(&singular, &V6::zeros(), &hold(x0, 6), &V8::repeat(150.0)),
-        Err(ControlError::Model(_))
+        Err(ControlError::Singularity(SingularityError::EulerAngles { .. }))
     ));
     assert_eq!(mpc.safe_hold(), good.tensions);
     mpc.reset();
