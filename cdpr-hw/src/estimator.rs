@@ -38,7 +38,7 @@ impl Default for EstimatorSettings {
     /// only chase noise), elastic compensation on.
     fn default() -> Self {
         EstimatorSettings {
-            fk: FkSettings { max_iterations: 20, step_tolerance: 1e-9, ..FkSettings::default() },
+            fk: FkSettings::default().max_iterations(20).step_tolerance(1e-9),
             elastic_compensation: true,
         }
     }

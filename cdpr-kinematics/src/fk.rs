@@ -28,8 +28,16 @@ use crate::error::{KinematicsError, Result, check_finite, check_len};
 use crate::ik::{GenericCableGeometry, KinematicModel, cable_geometry};
 use crate::linalg::{Qr, frobenius_norm, norm, norm_squared, product_to};
 
-/// Stopping rules and damping of [`ForwardKinematics`].
+/// Stopping rules and damping of [`ForwardKinematics`]. Build with
+/// [`FkSettings::default`] and the builder methods.
+///
+/// ```
+/// use cdpr_kinematics::FkSettings;
+/// let s = FkSettings::default().max_iterations(20).step_tolerance(1e-9);
+/// assert_eq!((s.max_iterations, s.residual_tolerance), (20, 1e-9));
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct FkSettings {
     /// Maximum number of accepted or rejected steps (default 50).
     pub max_iterations: usize,
@@ -54,6 +62,34 @@ impl Default for FkSettings {
             initial_damping: 1e-3,
             max_damping: 1e10,
         }
+    }
+}
+
+impl FkSettings {
+    /// Sets [`FkSettings::max_iterations`].
+    pub fn max_iterations(mut self, iterations: usize) -> Self {
+        self.max_iterations = iterations;
+        self
+    }
+    /// Sets [`FkSettings::residual_tolerance`] (m).
+    pub fn residual_tolerance(mut self, tolerance: f64) -> Self {
+        self.residual_tolerance = tolerance;
+        self
+    }
+    /// Sets [`FkSettings::step_tolerance`].
+    pub fn step_tolerance(mut self, tolerance: f64) -> Self {
+        self.step_tolerance = tolerance;
+        self
+    }
+    /// Sets [`FkSettings::initial_damping`].
+    pub fn initial_damping(mut self, damping: f64) -> Self {
+        self.initial_damping = damping;
+        self
+    }
+    /// Sets [`FkSettings::max_damping`].
+    pub fn max_damping(mut self, damping: f64) -> Self {
+        self.max_damping = damping;
+        self
     }
 }
 

@@ -202,8 +202,17 @@ pub type DynTdResult<const N: usize> = GenericTdResult<N, Dyn>;
 impl<const N: usize, const M: usize> Copy for TdResult<N, M> {}
 
 /// Tolerances and QP options of a [`GenericTensionDistribution`] ([`TdSettings<M>`] for
-/// a fixed m, [`DynTdSettings`] for one known at run time).
+/// a fixed m, [`DynTdSettings`] for one known at run time). Build with
+/// [`GenericTdSettings::default`] and the builder methods.
+///
+/// ```
+/// use cdpr_kinematics::TdSettings;
+/// use nalgebra::SVector;
+/// let s = TdSettings::<8>::default().weights(SVector::repeat(2.0)).warm_start(false);
+/// assert_eq!((s.reference, s.warm_start), (None, false));
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct GenericTdSettings<M: Dim>
 where
     DefaultAllocator: Allocator<M>,
@@ -242,6 +251,37 @@ where
             weights: None,
             warm_start: true,
         }
+    }
+}
+
+impl<M: Dim> GenericTdSettings<M>
+where
+    DefaultAllocator: Allocator<M>,
+{
+    /// Sets [`GenericTdSettings::limit_tolerance`].
+    pub fn limit_tolerance(mut self, tolerance: f64) -> Self {
+        self.limit_tolerance = tolerance;
+        self
+    }
+    /// Sets [`GenericTdSettings::residual_tolerance`].
+    pub fn residual_tolerance(mut self, tolerance: f64) -> Self {
+        self.residual_tolerance = tolerance;
+        self
+    }
+    /// Sets the QP reference tensions [`GenericTdSettings::reference`] (N).
+    pub fn reference(mut self, tensions: CableVector<M>) -> Self {
+        self.reference = Some(tensions);
+        self
+    }
+    /// Sets the QP weights [`GenericTdSettings::weights`].
+    pub fn weights(mut self, weights: CableVector<M>) -> Self {
+        self.weights = Some(weights);
+        self
+    }
+    /// Sets [`GenericTdSettings::warm_start`].
+    pub fn warm_start(mut self, warm_start: bool) -> Self {
+        self.warm_start = warm_start;
+        self
     }
 }
 

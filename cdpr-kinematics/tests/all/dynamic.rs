@@ -91,7 +91,7 @@ fn compare_at<const N: usize, const M: usize>(
 
         // FK from a start off the pose, with exact and with noisy lengths.
         let start = x + SVector::<f64, N>::from_fn(|_, _| rng.range(-0.02, 0.02));
-        let settings = FkSettings { max_iterations: 30, ..FkSettings::default() };
+        let settings = FkSettings::default().max_iterations(30);
         let fk = ForwardKinematics::with_settings(model, settings);
         let noise = rng.range(0.0, 1e-3);
         let noisy: Vec<f64> = kf.lengths.iter().map(|l| l + noise * rng.range(-1.0, 1.0)).collect();

@@ -173,11 +173,7 @@ fn qp_is_optimal_and_equals_the_closed_form_inside_the_limits() {
     let weights = SVector::<f64, 8>::from_fn(|i, _| 0.5 + 0.25 * i as f64);
     let mut weighted = TensionDistribution::<6, 8>::with_settings(
         TdMethod::Qp,
-        TdSettings {
-            weights: Some(weights),
-            reference: Some(SVector::repeat(150.0)),
-            ..TdSettings::default()
-        },
+        TdSettings::default().weights(weights).reference(SVector::repeat(150.0)),
     )
     .unwrap();
     let (mut optimal, mut with_active) = (0, 0);
@@ -552,7 +548,7 @@ fn bad_input_is_an_error() {
     ));
     let mut td = TensionDistribution::<6, 8>::with_settings(
         TdMethod::Qp,
-        TdSettings { weights: Some(SVector::repeat(-1.0)), ..TdSettings::default() },
+        TdSettings::default().weights(SVector::repeat(-1.0)),
     )
     .unwrap();
     assert!(matches!(
