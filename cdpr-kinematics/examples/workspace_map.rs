@@ -55,10 +55,8 @@ fn main() -> Result<(), WorkspaceError> {
             map.volume
         );
         if let Some(dir) = &out_dir {
-            std::fs::create_dir_all(dir).map_err(|e| WorkspaceError::Io {
-                path: dir.display().to_string(),
-                message: e.to_string(),
-            })?;
+            std::fs::create_dir_all(dir)
+                .map_err(|source| WorkspaceError::Io { path: dir.clone(), source })?;
             let metrics = MetricSelection { capacity_margin: true, ..Default::default() };
             let analyzer =
                 WorkspaceAnalyzer::new(hrpcable(lo, hi)?, Criteria::static_equilibrium(), metrics)?;

@@ -11,8 +11,9 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ErrorKind, ModelError, Result};
-use crate::model::{Cable, CableProperties, Platform, PlatformShape, Pulley, RobotModel, Winch};
+use crate::model::{Cable, CableProperties, Platform, Pulley, RobotModel, Winch};
 use crate::pattern::MotionPattern;
+use crate::shape::Shape;
 
 /// The version this crate writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
@@ -99,27 +100,9 @@ pub struct PlatformEntry {
     pub com: Vec<f64>,
     /// Inertia about the centre of mass, platform frame, rows (kg m^2).
     pub inertia: [[f64; 3]; 3],
-    /// Optional shape.
+    /// Optional shape, platform frame (tagged by `type`: `box`, `ball`, `convex_hull`).
     #[serde(default)]
-    pub shape: Option<ShapeEntry>,
-}
-
-/// A platform shape of a [`ModelFile`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ShapeEntry {
-    /// An axis-aligned box.
-    Box {
-        /// Centre (m).
-        center: [f64; 3],
-        /// Half extents (m).
-        half_extents: [f64; 3],
-    },
-    /// The convex hull of points.
-    ConvexHull {
-        /// Points (m).
-        points: Vec<[f64; 3]>,
-    },
+    pub shape: Option<Shape>,
 }
 
 fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
@@ -184,15 +167,7 @@ impl From<&RobotModel> for ModelFile {
                 mass: m.platform.mass,
                 com: point_out(&m.platform.com, planar),
                 inertia: rows(&m.platform.inertia),
-                shape: m.platform.shape.as_ref().map(|s| match s {
-                    PlatformShape::Box { center, half_extents } => ShapeEntry::Box {
-                        center: [center.x, center.y, center.z],
-                        half_extents: [half_extents.x, half_extents.y, half_extents.z],
-                    },
-                    PlatformShape::ConvexHull { points } => ShapeEntry::ConvexHull {
-                        points: points.iter().map(|p| [p.x, p.y, p.z]).collect(),
-                    },
-                }),
+                shape: m.platform.shape.clone(),
             },
         }
     }
@@ -240,15 +215,6 @@ impl ModelFile {
                 mass_per_metre: c.mass_per_metre,
                 diameter: c.diameter,
             });
-        let shape = self.platform.shape.map(|s| match s {
-            ShapeEntry::Box { center, half_extents } => PlatformShape::Box {
-                center: Vector3::from(center),
-                half_extents: Vector3::from(half_extents),
-            },
-            ShapeEntry::ConvexHull { points } => PlatformShape::ConvexHull {
-                points: points.into_iter().map(Vector3::from).collect(),
-            },
-        });
         let model = RobotModel {
             name: self.name,
             motion_pattern: self.motion_pattern,
@@ -259,7 +225,7 @@ impl ModelFile {
                 mass: self.platform.mass,
                 com: point_in(&self.platform.com, planar, "platform.com", None)?,
                 inertia: from_rows(&self.platform.inertia),
-                shape,
+                shape: self.platform.shape,
             },
             gravity: self
                 .gravity

@@ -68,6 +68,7 @@ pub mod model;
 pub mod pattern;
 pub mod pose;
 pub mod robot;
+pub mod shape;
 
 #[cfg(feature = "serde")]
 pub mod format;
@@ -78,14 +79,13 @@ pub mod presets;
 
 pub use dispatch::{FixedSizeVisitor, FixedSizes, StandardSizes, Visit};
 pub use error::{ErrorKind, ModelError, Result, SingularityError};
-pub use model::{
-    Cable, CableProperties, Platform, PlatformShape, Pulley, RobotModel, STANDARD_GRAVITY, Winch,
-};
+pub use model::{Cable, CableProperties, Platform, Pulley, RobotModel, STANDARD_GRAVITY, Winch};
 pub use pattern::MotionPattern;
 pub use robot::{
     CableAllocator, CablePoints, CableVector, DynRobot, DynamicsTerms, GenericRobot, PlatformFrame,
     Robot, Robot3, SpatialRobot, WrenchMatrix, solve_spd,
 };
+pub use shape::{Shape, ShapeProblem};
 
 /// The README's examples, compiled and run as doctests.
 #[cfg(doctest)]

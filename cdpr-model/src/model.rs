@@ -11,6 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::error::{ErrorKind, ModelError, Result};
 use crate::pattern::MotionPattern;
 use crate::pose::check_rotation;
+use crate::shape::{Shape, ShapeProblem};
 
 /// Standard gravity of the base frame (z up), m/s^2.
 pub const STANDARD_GRAVITY: f64 = 9.81;
@@ -110,23 +111,6 @@ impl Default for CableProperties {
     }
 }
 
-/// The geometric shape of the platform, in the platform frame, for interference checks.
-#[derive(Debug, Clone, PartialEq)]
-pub enum PlatformShape {
-    /// A box centred at `center` with the given half extents, axes aligned with the frame.
-    Box {
-        /// Centre of the box in the platform frame (m).
-        center: Vector3<f64>,
-        /// Half extents along x, y, z (m).
-        half_extents: Vector3<f64>,
-    },
-    /// The convex hull of these points (platform frame, m).
-    ConvexHull {
-        /// Hull points (platform frame, m).
-        points: Vec<Vector3<f64>>,
-    },
-}
-
 /// The moving platform's inertia, in the platform frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Platform {
@@ -136,8 +120,8 @@ pub struct Platform {
     pub com: Vector3<f64>,
     /// Inertia tensor about the centre of mass, in the platform frame (kg m^2).
     pub inertia: Matrix3<f64>,
-    /// Optional shape for interference checks.
-    pub shape: Option<PlatformShape>,
+    /// Optional shape for interference checks, in the platform frame.
+    pub shape: Option<Shape>,
 }
 
 /// A complete robot definition. Validate it with [`RobotModel::validate`] (every
@@ -275,31 +259,35 @@ impl RobotModel {
             return Err(ModelError::new(ErrorKind::NonFinite).with_field("platform.inertia"));
         }
         check_inertia(&p.inertia, self.motion_pattern)?;
-        match &p.shape {
-            Some(PlatformShape::Box { center, half_extents }) => {
-                finite3(center, "platform.shape.center")?;
-                finite3(half_extents, "platform.shape.half_extents")?;
-                if half_extents.iter().any(|&h| h <= 0.0) {
-                    return Err(ModelError::new(ErrorKind::InvalidShape)
-                        .with_field("platform.shape.half_extents")
-                        .with_value(half_extents.min()));
-                }
-            }
-            Some(PlatformShape::ConvexHull { points }) => {
-                for pt in points {
-                    finite3(pt, "platform.shape.points")?;
-                }
-                if points.len() < 4 {
-                    return Err(ModelError::new(ErrorKind::InvalidShape)
-                        .with_field("platform.shape.points")
-                        .with_value(points.len() as f64)
-                        .with_detail("a convex hull needs at least 4 points"));
-                }
-            }
-            None => {}
+        if let Some(shape) = &p.shape {
+            shape.check().map_err(platform_shape_error)?;
         }
         finite3(&self.gravity, "gravity")?;
         Ok(())
+    }
+}
+
+/// A platform shape's problem as a model error naming `platform.shape.<field>`.
+fn platform_shape_error(problem: ShapeProblem) -> ModelError {
+    match problem {
+        ShapeProblem::NonFinite { field, index, value } => {
+            let path = match field {
+                "points" => alloc::format!("platform.shape.points[{index}]"),
+                "radius" => "platform.shape.radius".into(),
+                _ => alloc::format!("platform.shape.{field}.{}", ["x", "y", "z"][index.min(2)]),
+            };
+            ModelError::new(ErrorKind::NonFinite).with_field(path).with_value(value)
+        }
+        ShapeProblem::NonPositive { field, value } => ModelError::new(ErrorKind::InvalidShape)
+            .with_field(alloc::format!("platform.shape.{field}"))
+            .with_value(value),
+        ShapeProblem::TooFewPoints { count } => ModelError::new(ErrorKind::InvalidShape)
+            .with_field("platform.shape.points")
+            .with_value(count as f64)
+            .with_detail("a convex hull needs at least 4 points"),
+        other => ModelError::new(ErrorKind::InvalidShape)
+            .with_field("platform.shape")
+            .with_detail(alloc::format!("{other}")),
     }
 }
 

@@ -29,8 +29,9 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Mutex;
 
+use cdpr::experiments::error_chain;
 use cdpr_kinematics::workspace::{
-    Criteria, DynWorkspaceAnalyzer, InterferenceOptions, Metric, MetricSelection, OrientationSet,
+    Criteria, DynWorkspaceAnalyzer, InterferenceSettings, Metric, MetricSelection, OrientationSet,
     PoseGrid, PositionGrid, Progress, SectionPlot, write_csv, write_svg,
 };
 use cdpr_model::{DynRobot, MotionPattern, with_dyn_robot};
@@ -176,10 +177,7 @@ fn evaluate<const N: usize>(
             None,
         ),
         CriterionArg::Interference => (
-            Criteria::interference_free(InterferenceOptions {
-                platform_obstacle: false,
-                ..Default::default()
-            }),
+            Criteria::interference_free(InterferenceSettings::default().platform_obstacle(false)),
             MetricSelection::default(),
             None,
         ),
@@ -202,7 +200,7 @@ fn evaluate<const N: usize>(
     let progress: Option<&(dyn Fn(Progress) + Sync)> = if terminal { Some(&report) } else { None };
     let map = analyzer.evaluate_grid(grid, progress).map_err(|e| e.to_string())?;
     if let Some(path) = &args.csv {
-        write_csv(&map, path).map_err(|e| e.to_string())?;
+        write_csv(&map, path).map_err(|e| error_chain(&e))?;
     }
     if let Some(path) = &args.svg {
         let kind = match args.criterion {
@@ -212,7 +210,7 @@ fn evaluate<const N: usize>(
         };
         let subject = format!("{} {kind} workspace", analyzer.robot().model().name);
         let plot = SectionPlot { metric: colour, subject: Some(subject), ..SectionPlot::default() };
-        write_svg(&map, &plot, path).map_err(|e| e.to_string())?;
+        write_svg(&map, &plot, path).map_err(|e| error_chain(&e))?;
     }
     let json = serde_json::json!({ "points": map.points(), "inside": map.inside_count, "volume": map.volume });
     serde_json::to_string(&json).map_err(|e| e.to_string())

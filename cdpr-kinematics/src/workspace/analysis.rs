@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 use cdpr_model::{CableAllocator, CablePoints, GenericRobot, MotionPattern, WrenchMatrix};
 
-use super::error::{Result, WorkspaceError};
+use super::error::{Result, WorkspaceError, check_finite_at};
 use super::grid::{PoseGrid, pose_vector};
 use super::interference::{InterferenceReport, InterferenceScene};
 use super::spec::{Criteria, MetricSelection, RequiredWrench};
@@ -358,12 +358,7 @@ where
     /// pose.
     pub fn evaluate(&mut self, x: &SVector<f64, N>) -> Result<PoseReport> {
         for (k, v) in x.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(WorkspaceError::NonFinite {
-                    field: std::format!("pose[{k}]"),
-                    value: *v,
-                });
-            }
+            check_finite_at("pose", k, *v)?;
         }
         let a = self.analyzer;
         let robot = &a.robot;

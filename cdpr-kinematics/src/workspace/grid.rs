@@ -1,13 +1,12 @@
 //! Position grids and orientation sets.
 
-use std::format;
 use std::vec::Vec;
 
 use nalgebra::{SVector, Vector3};
 
 use cdpr_model::MotionPattern;
 
-use super::error::{Result, WorkspaceError, check_finite};
+use super::error::{Result, WorkspaceError, check_finite, check_finite_at};
 
 /// One axis of a position grid: `count` cells of equal width over `[min, max]`, sampled
 /// at the cell centres `min + (i + 1/2) (max - min) / count`. A zero-width axis
@@ -37,30 +36,29 @@ impl Axis {
     }
 
     fn validate(&self, axis: char) -> Result<()> {
-        check_finite(&format!("bounds.{axis}0"), self.min)?;
-        check_finite(&format!("bounds.{axis}1"), self.max)?;
-        if self.count == 0 {
-            return Err(WorkspaceError::InvalidGrid {
-                axis,
-                reason: "needs at least 1 point".into(),
-            });
-        }
-        if self.min > self.max {
-            return Err(WorkspaceError::InvalidGrid {
-                axis,
-                reason: format!("lower bound {} exceeds upper bound {}", self.min, self.max),
-            });
-        }
-        if self.min == self.max && self.count != 1 {
-            return Err(WorkspaceError::InvalidGrid {
-                axis,
-                reason: format!(
-                    "zero-width bounds [{0}, {0}] take exactly 1 point, not {1}",
-                    self.min, self.count
-                ),
-            });
-        }
-        Ok(())
+        let k = match axis {
+            'x' => 0,
+            'y' => 1,
+            _ => 2,
+        };
+        check_finite(["bounds.x0", "bounds.y0", "bounds.z0"][k], self.min)?;
+        check_finite(["bounds.x1", "bounds.y1", "bounds.z1"][k], self.max)?;
+        let reason = if self.count == 0 {
+            "needs at least 1 point"
+        } else if self.min > self.max {
+            "the lower bound exceeds the upper bound"
+        } else if self.min == self.max && self.count != 1 {
+            "zero-width bounds take exactly 1 point"
+        } else {
+            return Ok(());
+        };
+        Err(WorkspaceError::InvalidGrid {
+            axis,
+            min: self.min,
+            max: self.max,
+            count: self.count,
+            reason,
+        })
     }
 }
 
@@ -165,11 +163,12 @@ impl OrientationSet {
     /// An empty list or a non-finite angle.
     pub fn new(angles: Vec<Vector3<f64>>) -> Result<Self> {
         if angles.is_empty() {
-            return Err(WorkspaceError::Pattern("the orientation set is empty".into()));
+            return Err(WorkspaceError::NoOrientations { axis: None });
         }
         for (k, a) in angles.iter().enumerate() {
             for (c, v) in a.iter().enumerate() {
-                check_finite(&format!("orientation[{k}][{c}]"), *v)?;
+                let field = ["orientation.alpha", "orientation.beta", "orientation.gamma"][c];
+                check_finite_at(field, k, *v)?;
             }
         }
         Ok(OrientationSet { angles })
@@ -184,12 +183,10 @@ impl OrientationSet {
     pub fn grid(min: Vector3<f64>, max: Vector3<f64>, counts: [usize; 3]) -> Result<Self> {
         let mut axes: [Vec<f64>; 3] = Default::default();
         for k in 0..3 {
-            check_finite(&format!("orientation.min[{k}]"), min[k])?;
-            check_finite(&format!("orientation.max[{k}]"), max[k])?;
+            check_finite_at("orientation.min", k, min[k])?;
+            check_finite_at("orientation.max", k, max[k])?;
             if counts[k] == 0 {
-                return Err(WorkspaceError::Pattern(format!(
-                    "orientation axis {k} needs at least 1 angle"
-                )));
+                return Err(WorkspaceError::NoOrientations { axis: Some(k) });
             }
             axes[k] = (0..counts[k])
                 .map(|i| {
@@ -253,36 +250,35 @@ impl PoseGrid {
     /// `alpha = beta = 0`; translational robots only the identity orientation.
     ///
     /// # Errors
-    /// [`WorkspaceError::Pattern`] naming what does not fit.
+    /// [`WorkspaceError::Pattern`] or [`WorkspaceError::Orientation`] naming what does not
+    /// fit.
     pub fn validate_for(&self, pattern: MotionPattern) -> Result<()> {
-        match pattern {
-            MotionPattern::Spatial => Ok(()),
+        let angles = self.orientations.angles().iter();
+        let unfit = match pattern {
+            MotionPattern::Spatial => None,
             MotionPattern::Planar => {
                 if self.positions.z.count != 1 {
-                    return Err(WorkspaceError::Pattern(format!(
-                        "planar robots move in the xy plane: the grid takes nz = 1 (got {}); z is ignored",
-                        self.positions.z.count
-                    )));
+                    return Err(WorkspaceError::Pattern {
+                        pattern,
+                        reason: "they move in the xy plane, so the grid takes one z point \
+                                 (nz = 1; z is ignored)",
+                    });
                 }
-                if let Some(a) =
-                    self.orientations.angles().iter().find(|a| a.x != 0.0 || a.y != 0.0)
-                {
-                    return Err(WorkspaceError::Pattern(format!(
-                        "planar robots only rotate about z: orientation ({}, {}, {}) has alpha or beta != 0",
-                        a.x, a.y, a.z
-                    )));
-                }
-                Ok(())
+                angles
+                    .clone()
+                    .find(|a| a.x != 0.0 || a.y != 0.0)
+                    .map(|a| (a, "has alpha or beta != 0: planar robots only rotate about z"))
             }
-            MotionPattern::Translational => {
-                if let Some(a) = self.orientations.angles().iter().find(|a| a.norm() != 0.0) {
-                    return Err(WorkspaceError::Pattern(format!(
-                        "translational robots keep R = I: orientation ({}, {}, {}) is not zero",
-                        a.x, a.y, a.z
-                    )));
-                }
-                Ok(())
+            MotionPattern::Translational => angles
+                .clone()
+                .find(|a| a.norm() != 0.0)
+                .map(|a| (a, "is not zero: translational robots keep R = I")),
+        };
+        match unfit {
+            Some((a, reason)) => {
+                Err(WorkspaceError::Orientation { pattern, angles: [a.x, a.y, a.z], reason })
             }
+            None => Ok(()),
         }
     }
 
@@ -297,17 +293,15 @@ impl PoseGrid {
 /// `[x, y, z, alpha, beta, gamma]`, `[x, y, z]` or `[x, y, gamma]` (planar).
 ///
 /// # Errors
-/// [`WorkspaceError::Pattern`] when `N` is not the pattern's number of degrees of freedom.
+/// [`WorkspaceError::Dimension`] when `N` is not the pattern's number of degrees of
+/// freedom.
 pub fn pose_vector<const N: usize>(
     pattern: MotionPattern,
     position: &Vector3<f64>,
     angles: &Vector3<f64>,
 ) -> Result<SVector<f64, N>> {
     if pattern.dof() != N {
-        return Err(WorkspaceError::Pattern(format!(
-            "{pattern} poses have {} coordinates, not {N}",
-            pattern.dof()
-        )));
+        return Err(WorkspaceError::Dimension { field: "pose", expected: pattern.dof(), got: N });
     }
     let mut x = SVector::<f64, N>::zeros();
     match pattern {

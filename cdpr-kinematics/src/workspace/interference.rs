@@ -27,49 +27,29 @@
 //! at z = 0).
 
 use std::boxed::Box;
-use std::format;
 use std::vec::Vec;
 
 use nalgebra::{Matrix3, Vector3};
 use parry3d_f64::math::{Pose, Rotation, Vector};
 use parry3d_f64::query;
-use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Segment, Shape};
+use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Segment, Shape as Solid};
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim};
 
-use cdpr_model::{CableAllocator, CablePoints, GenericRobot, PlatformFrame, PlatformShape};
+use cdpr_model::{CableAllocator, CablePoints, GenericRobot, PlatformFrame, Shape, ShapeProblem};
 
 use super::error::{Result, WorkspaceError, check_finite};
 
 /// Default attachment clearance, in cable diameters.
 pub const DEFAULT_CLEARANCE_DIAMETERS: f64 = 5.0;
 
-/// The shape of an obstacle, in its own frame.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ObstacleShape {
-    /// A box centred at the obstacle's origin.
-    Cuboid {
-        /// Half extents along the obstacle's x, y, z (m).
-        half_extents: Vector3<f64>,
-    },
-    /// A ball centred at the obstacle's origin.
-    Ball {
-        /// Radius (m).
-        radius: f64,
-    },
-    /// The convex hull of these points (obstacle frame, m).
-    ConvexMesh {
-        /// The points; at least 4, not all in a plane.
-        points: Vec<Vector3<f64>>,
-    },
-}
-
-/// A fixed obstacle in the base frame.
+/// A fixed obstacle in the base frame: a [`Shape`] given in the obstacle's frame, and
+/// where that frame is.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
-    /// Its shape.
-    pub shape: ObstacleShape,
+    /// Its shape, in the obstacle frame.
+    pub shape: Shape,
     /// Position of the obstacle frame's origin in the base frame (m).
     pub position: Vector3<f64>,
     /// Rotation from the obstacle frame to the base frame.
@@ -77,37 +57,42 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
+    /// `shape` with its frame at `position`, axes those of the base frame.
+    pub fn new(shape: Shape, position: Vector3<f64>) -> Self {
+        Obstacle { shape, position, rotation: Matrix3::identity() }
+    }
+
     /// An axis-aligned box centred at `center`.
     pub fn cuboid(center: Vector3<f64>, half_extents: Vector3<f64>) -> Self {
-        Obstacle {
-            shape: ObstacleShape::Cuboid { half_extents },
-            position: center,
-            rotation: Matrix3::identity(),
-        }
+        Obstacle::new(Shape::cuboid(half_extents), center)
     }
 
     /// A ball.
     pub fn ball(center: Vector3<f64>, radius: f64) -> Self {
-        Obstacle {
-            shape: ObstacleShape::Ball { radius },
-            position: center,
-            rotation: Matrix3::identity(),
-        }
+        Obstacle::new(Shape::ball(radius), center)
     }
 
     /// The convex hull of `points` given in the base frame.
-    pub fn convex_mesh(points: Vec<Vector3<f64>>) -> Self {
-        Obstacle {
-            shape: ObstacleShape::ConvexMesh { points },
-            position: Vector3::zeros(),
-            rotation: Matrix3::identity(),
-        }
+    pub fn convex_hull(points: Vec<Vector3<f64>>) -> Self {
+        Obstacle::new(Shape::ConvexHull { points }, Vector3::zeros())
     }
 }
 
-/// Which interference checks to run, and with what geometry.
+/// Which interference checks to run, and with what geometry. Build with
+/// [`InterferenceSettings::default`] (every check, no obstacles) and the builder methods.
+///
+/// ```
+/// use cdpr_kinematics::workspace::{InterferenceSettings, Obstacle};
+/// use nalgebra::Vector3;
+///
+/// let s = InterferenceSettings::default()
+///     .cable_diameter(0.008)
+///     .obstacle(Obstacle::ball(Vector3::new(0.0, 0.0, 0.5), 0.2));
+/// assert_eq!((s.cable_diameter, s.obstacles.len()), (Some(0.008), 1));
+/// ```
 #[derive(Debug, Clone, PartialEq)]
-pub struct InterferenceOptions {
+#[non_exhaustive]
+pub struct InterferenceSettings {
     /// Cable against cable.
     pub cable_cable: bool,
     /// Cable against the platform shape (skipped when the model has no shape).
@@ -123,10 +108,10 @@ pub struct InterferenceOptions {
     pub attachment_clearance: Option<f64>,
 }
 
-impl Default for InterferenceOptions {
+impl Default for InterferenceSettings {
     /// Every check, no obstacles, the model's cable diameter, the default clearance.
     fn default() -> Self {
-        InterferenceOptions {
+        InterferenceSettings {
             cable_cable: true,
             cable_platform: true,
             platform_obstacle: true,
@@ -134,6 +119,44 @@ impl Default for InterferenceOptions {
             cable_diameter: None,
             attachment_clearance: None,
         }
+    }
+}
+
+impl InterferenceSettings {
+    /// Sets [`InterferenceSettings::cable_cable`].
+    pub fn cable_cable(mut self, check: bool) -> Self {
+        self.cable_cable = check;
+        self
+    }
+    /// Sets [`InterferenceSettings::cable_platform`].
+    pub fn cable_platform(mut self, check: bool) -> Self {
+        self.cable_platform = check;
+        self
+    }
+    /// Sets [`InterferenceSettings::platform_obstacle`].
+    pub fn platform_obstacle(mut self, check: bool) -> Self {
+        self.platform_obstacle = check;
+        self
+    }
+    /// Adds an obstacle.
+    pub fn obstacle(mut self, obstacle: Obstacle) -> Self {
+        self.obstacles.push(obstacle);
+        self
+    }
+    /// Replaces the obstacles.
+    pub fn obstacles(mut self, obstacles: Vec<Obstacle>) -> Self {
+        self.obstacles = obstacles;
+        self
+    }
+    /// Sets the cable diameter (m) instead of the model's.
+    pub fn cable_diameter(mut self, diameter: f64) -> Self {
+        self.cable_diameter = Some(diameter);
+        self
+    }
+    /// Sets the attachment clearance (m) instead of the default.
+    pub fn attachment_clearance(mut self, clearance: f64) -> Self {
+        self.attachment_clearance = Some(clearance);
+        self
     }
 }
 
@@ -171,7 +194,7 @@ enum Collider {
 }
 
 impl Collider {
-    fn shape(&self) -> &dyn Shape {
+    fn shape(&self) -> &dyn Solid {
         match self {
             Collider::Cuboid(s) => s,
             Collider::Ball(s) => s,
@@ -223,6 +246,25 @@ fn hull(points: &[Vector3<f64>]) -> Option<ConvexPolyhedron> {
     ConvexPolyhedron::from_convex_hull(&pts)
 }
 
+/// The parry solid of a shape, with its placement in the shape's frame: the one place
+/// where platform shapes and obstacles become colliders.
+fn collider(shape: &Shape) -> core::result::Result<(Collider, Pose), ShapeProblem> {
+    shape.check()?;
+    Ok(match shape {
+        Shape::Box { center, half_extents } => (
+            Collider::Cuboid(Cuboid::new(vector(half_extents))),
+            pose(center, &Matrix3::identity()),
+        ),
+        Shape::Ball { center, radius } => {
+            (Collider::Ball(Ball::new(*radius)), pose(center, &Matrix3::identity()))
+        }
+        Shape::ConvexHull { points } => {
+            let h = hull(points).ok_or(ShapeProblem::Flat)?;
+            (Collider::Convex(Box::new(h)), Pose::IDENTITY)
+        }
+    })
+}
+
 impl InterferenceScene {
     /// Builds the scene for `robot`.
     ///
@@ -231,86 +273,53 @@ impl InterferenceScene {
     /// hull, a non-finite obstacle pose.
     pub fn new<const N: usize, M: Dim>(
         robot: &GenericRobot<N, M>,
-        options: &InterferenceOptions,
+        settings: &InterferenceSettings,
     ) -> Result<Self>
     where
         DefaultAllocator: CableAllocator<N, M>,
     {
         let model = robot.model();
-        let diameter = options.cable_diameter.unwrap_or(model.cable_properties.diameter);
+        let diameter = settings.cable_diameter.unwrap_or(model.cable_properties.diameter);
         check_finite("cable_diameter", diameter)?;
         if diameter < 0.0 {
             return Err(WorkspaceError::OutOfRange {
-                field: "cable_diameter".into(),
+                field: "cable_diameter",
+                index: None,
                 value: diameter,
                 reason: "must be >= 0",
             });
         }
         let clearance =
-            options.attachment_clearance.unwrap_or(DEFAULT_CLEARANCE_DIAMETERS * diameter);
+            settings.attachment_clearance.unwrap_or(DEFAULT_CLEARANCE_DIAMETERS * diameter);
         check_finite("attachment_clearance", clearance)?;
         if clearance < 0.0 {
             return Err(WorkspaceError::OutOfRange {
-                field: "attachment_clearance".into(),
+                field: "attachment_clearance",
+                index: None,
                 value: clearance,
                 reason: "must be >= 0",
             });
         }
         let platform = match &model.platform.shape {
-            Some(PlatformShape::Box { center, half_extents }) => Some((
-                Collider::Cuboid(Cuboid::new(vector(half_extents))),
-                pose(center, &Matrix3::identity()),
-            )),
-            Some(PlatformShape::ConvexHull { points }) => {
-                let h = hull(points).ok_or_else(|| {
-                    WorkspaceError::InvalidPlatformShape(
-                        "the convex hull of the points is degenerate".into(),
-                    )
-                })?;
-                Some((Collider::Convex(Box::new(h)), Pose::IDENTITY))
-            }
+            Some(shape) => Some(collider(shape).map_err(WorkspaceError::InvalidPlatformShape)?),
             None => None,
         };
-        let mut obstacles = Vec::with_capacity(options.obstacles.len());
-        for (index, o) in options.obstacles.iter().enumerate() {
-            let bad =
-                |reason: std::string::String| WorkspaceError::InvalidObstacle { index, reason };
+        let mut obstacles = Vec::with_capacity(settings.obstacles.len());
+        for (index, o) in settings.obstacles.iter().enumerate() {
+            let bad_pose = |reason| WorkspaceError::InvalidObstaclePose { index, reason };
             if o.position.iter().chain(o.rotation.iter()).any(|v| !v.is_finite()) {
-                return Err(bad("non-finite position or rotation".into()));
+                return Err(bad_pose("non-finite position or rotation"));
             }
             let orth = (o.rotation.transpose() * o.rotation - Matrix3::identity()).abs().max();
             if orth > 1e-9 || (o.rotation.determinant() - 1.0).abs() > 1e-9 {
-                return Err(bad("rotation is not orthonormal with determinant 1".into()));
+                return Err(bad_pose("rotation is not orthonormal with determinant 1"));
             }
-            let collider = match &o.shape {
-                ObstacleShape::Cuboid { half_extents } => {
-                    if !half_extents.iter().all(|h| h.is_finite() && *h > 0.0) {
-                        return Err(bad(format!(
-                            "half extents {:?} must be positive",
-                            half_extents.as_slice()
-                        )));
-                    }
-                    Collider::Cuboid(Cuboid::new(vector(half_extents)))
-                }
-                ObstacleShape::Ball { radius } => {
-                    if !(radius.is_finite() && *radius > 0.0) {
-                        return Err(bad(format!("radius {radius} must be positive")));
-                    }
-                    Collider::Ball(Ball::new(*radius))
-                }
-                ObstacleShape::ConvexMesh { points } => {
-                    if points.len() < 4 || points.iter().any(|p| p.iter().any(|v| !v.is_finite())) {
-                        return Err(bad("a convex mesh needs at least 4 finite points".into()));
-                    }
-                    Collider::Convex(Box::new(
-                        hull(points).ok_or_else(|| bad("the convex hull is degenerate".into()))?,
-                    ))
-                }
-            };
-            obstacles.push((collider, pose(&o.position, &o.rotation)));
+            let (solid, local) = collider(&o.shape)
+                .map_err(|problem| WorkspaceError::InvalidObstacle { index, problem })?;
+            obstacles.push((solid, pose(&o.position, &o.rotation) * local));
         }
         let mut pairs = Vec::new();
-        if options.cable_cable {
+        if settings.cable_cable {
             let (a, b) = (robot.anchors(), robot.attachments());
             let m = robot.cable_count();
             for i in 0..m {
@@ -323,8 +332,8 @@ impl InterferenceScene {
             }
         }
         Ok(InterferenceScene {
-            cable_platform: options.cable_platform && platform.is_some(),
-            platform_obstacle: options.platform_obstacle && platform.is_some(),
+            cable_platform: settings.cable_platform && platform.is_some(),
+            platform_obstacle: settings.platform_obstacle && platform.is_some(),
             platform,
             obstacles,
             pairs,
@@ -426,7 +435,7 @@ impl InterferenceScene {
 
 /// Whether two shapes touch or overlap. Every pair used here is convex, which parry
 /// supports; an unsupported pair would count as touching (the conservative answer).
-fn touches(p1: &Pose, s1: &dyn Shape, p2: &Pose, s2: &dyn Shape) -> bool {
+fn touches(p1: &Pose, s1: &dyn Solid, p2: &Pose, s2: &dyn Solid) -> bool {
     query::distance(p1, s1, p2, s2).map(|d| d.distance <= 0.0).unwrap_or(true)
 }
 

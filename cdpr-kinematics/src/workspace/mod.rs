@@ -9,7 +9,7 @@
 //!   ([`cdpr_qp::Feasibility`]);
 //! * **wrench closure** (fully constrained robots): `rank W = n` and a strictly positive
 //!   `tau` with `W tau = 0` ([`StaticsSolver::wrench_closure`]);
-//! * **interference-free** ([`InterferenceOptions`], parry3d-f64): cable-cable,
+//! * **interference-free** ([`InterferenceSettings`], parry3d-f64): cable-cable,
 //!   cable-platform, cable-obstacle and platform-obstacle;
 //! * **cable length** within `[l_min, l_max]` ([`LengthLimits`]);
 //!
@@ -64,8 +64,8 @@ pub use analysis::{
 pub use error::{Result, WorkspaceError};
 pub use grid::{Axis, OrientationSet, PoseGrid, PositionGrid, pose_vector};
 pub use interference::{
-    DEFAULT_CLEARANCE_DIAMETERS, InterferenceOptions, InterferenceReport, InterferenceScene,
-    Obstacle, ObstacleShape, segment_distance,
+    DEFAULT_CLEARANCE_DIAMETERS, InterferenceReport, InterferenceScene, InterferenceSettings,
+    Obstacle, segment_distance,
 };
 pub use output::{Plane, SectionPlot, csv_string, section_svg, write_csv, write_svg};
 pub use spec::{Criteria, LengthLimits, MetricSelection, RequiredWrench};

@@ -1,5 +1,6 @@
 //! Output: CSV tables and SVG cross-section plots.
 
+use std::boxed::Box;
 use std::fmt::Write as _;
 use std::format;
 use std::string::{String, ToString};
@@ -92,10 +93,8 @@ pub fn csv_string(map: &WorkspaceMap) -> String {
 /// # Errors
 /// [`WorkspaceError::Io`] when the file cannot be written.
 pub fn write_csv(map: &WorkspaceMap, path: &std::path::Path) -> Result<()> {
-    std::fs::write(path, csv_string(map)).map_err(|e| WorkspaceError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
+    std::fs::write(path, csv_string(map))
+        .map_err(|source| WorkspaceError::Io { path: path.to_path_buf(), source })
 }
 
 /// The plane of a cross-section.
@@ -197,8 +196,8 @@ fn viridis(t: f64) -> RGBColor {
     RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
 }
 
-fn plot_err<E: std::fmt::Display>(e: E) -> WorkspaceError {
-    WorkspaceError::Io { path: "<svg>".into(), message: e.to_string() }
+fn plot_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> WorkspaceError {
+    WorkspaceError::Plot(Box::new(e))
 }
 
 /// A cross-section of the map as an SVG document: the cells of one grid slice, axes in
@@ -210,7 +209,10 @@ fn plot_err<E: std::fmt::Display>(e: E) -> WorkspaceError {
 pub fn section_svg(map: &WorkspaceMap, plot: &SectionPlot) -> Result<String> {
     let plane = plot.plane.unwrap_or_else(|| Plane::auto(map));
     if map.pattern.is_planar() && plane != Plane::Xy {
-        return Err(WorkspaceError::Pattern("planar robots have only the xy section".into()));
+        return Err(WorkspaceError::Pattern {
+            pattern: map.pattern,
+            reason: "they have only the xy section",
+        });
     }
     let axes = map.grid.positions.axes();
     let (ih, iv, inormal) = plane.axes();
@@ -421,8 +423,6 @@ pub fn section_svg(map: &WorkspaceMap, plot: &SectionPlot) -> Result<String> {
 /// As [`section_svg`], and [`WorkspaceError::Io`] when the file cannot be written.
 pub fn write_svg(map: &WorkspaceMap, plot: &SectionPlot, path: &std::path::Path) -> Result<()> {
     let svg = section_svg(map, plot)?;
-    std::fs::write(path, svg).map_err(|e| WorkspaceError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
+    std::fs::write(path, svg)
+        .map_err(|source| WorkspaceError::Io { path: path.to_path_buf(), source })
 }

@@ -1,12 +1,11 @@
 //! What to ask of a pose: the criteria of membership and the metrics to compute.
 
-use std::format;
 use std::vec::Vec;
 
 use nalgebra::SVector;
 
-use super::error::{Result, WorkspaceError, check_finite};
-use super::interference::InterferenceOptions;
+use super::error::{Result, WorkspaceError, check_finite, check_finite_at};
+use super::interference::InterferenceSettings;
 
 /// The external wrench (or set of wrenches) the cables must balance, `W tau + w_e = 0`.
 ///
@@ -43,17 +42,18 @@ impl<const N: usize> RequiredWrench<N> {
             RequiredWrench::Gravity => Ok(()),
             RequiredWrench::Wrench(w) => {
                 for (k, v) in w.iter().enumerate() {
-                    check_finite(&format!("wrench[{k}]"), *v)?;
+                    check_finite_at("wrench", k, *v)?;
                 }
                 Ok(())
             }
             RequiredWrench::Box { lo, hi } | RequiredWrench::GravityPlusBox { lo, hi } => {
                 for k in 0..N {
-                    check_finite(&format!("wrench_box.lo[{k}]"), lo[k])?;
-                    check_finite(&format!("wrench_box.hi[{k}]"), hi[k])?;
+                    check_finite_at("wrench_box.lo", k, lo[k])?;
+                    check_finite_at("wrench_box.hi", k, hi[k])?;
                     if lo[k] > hi[k] {
                         return Err(WorkspaceError::OutOfRange {
-                            field: format!("wrench_box.lo[{k}]"),
+                            field: "wrench_box.lo",
+                            index: Some(k),
                             value: lo[k],
                             reason: "exceeds wrench_box.hi",
                         });
@@ -109,14 +109,16 @@ impl LengthLimits {
         check_finite("cable_length.max", self.max)?;
         if self.min < 0.0 {
             return Err(WorkspaceError::OutOfRange {
-                field: "cable_length.min".into(),
+                field: "cable_length.min",
+                index: None,
                 value: self.min,
                 reason: "must be >= 0",
             });
         }
         if self.min > self.max {
             return Err(WorkspaceError::OutOfRange {
-                field: "cable_length.max".into(),
+                field: "cable_length.max",
+                index: None,
                 value: self.max,
                 reason: "must be >= cable_length.min",
             });
@@ -137,7 +139,7 @@ pub struct Criteria<const N: usize> {
     /// tension vector lies in its null space.
     pub wrench_closure: bool,
     /// Interference checks (cable-cable, cable-platform, cable/platform-obstacle).
-    pub interference: Option<InterferenceOptions>,
+    pub interference: Option<InterferenceSettings>,
     /// Cable lengths within limits.
     pub cable_length: Option<LengthLimits>,
 }
@@ -171,8 +173,8 @@ impl<const N: usize> Criteria<N> {
     }
 
     /// The interference-free workspace.
-    pub fn interference_free(options: InterferenceOptions) -> Self {
-        Criteria { interference: Some(options), ..Criteria::default() }
+    pub fn interference_free(settings: InterferenceSettings) -> Self {
+        Criteria { interference: Some(settings), ..Criteria::default() }
     }
 }
 

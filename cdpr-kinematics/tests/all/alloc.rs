@@ -114,7 +114,7 @@ fn the_square_qp_does_not_allocate() {
 #[test]
 fn the_workspace_evaluator_does_not_allocate_per_pose() {
     use cdpr_kinematics::workspace::{
-        Criteria, DynWorkspaceAnalyzer, InterferenceOptions, MetricSelection, WorkspaceAnalyzer,
+        Criteria, DynWorkspaceAnalyzer, InterferenceSettings, MetricSelection, WorkspaceAnalyzer,
     };
     use cdpr_model::DynRobot;
 
@@ -124,7 +124,7 @@ fn the_workspace_evaluator_does_not_allocate_per_pose() {
     let metrics =
         MetricSelection { capacity_margin: true, tension_margin: true, ..Default::default() };
     let all = Criteria {
-        interference: Some(InterferenceOptions::default()),
+        interference: Some(InterferenceSettings::default()),
         cable_length: Some(cdpr_kinematics::workspace::LengthLimits { min: 0.1, max: 10.0 }),
         ..Criteria::static_equilibrium()
     };
@@ -150,5 +150,17 @@ fn the_workspace_evaluator_does_not_allocate_per_pose() {
     });
     assert!(inside > 0 && inside < 2 * poses.len(), "both answers occur: {inside}");
     assert_eq!(info_fixed.count_total, 0, "fixed: {info_fixed:?}");
+    // A pose that fails (not finite) costs no allocation either: the error names the
+    // field with a static name and an index.
+    let mut bad = poses[1];
+    bad[4] = f64::NAN;
+    let mut failures = 0;
+    let info_failing = allocation_counter::measure(|| {
+        for _ in 0..10 {
+            failures += ef.evaluate(&bad).is_err() as usize + ed.evaluate(&bad).is_err() as usize;
+        }
+    });
+    assert_eq!(failures, 20);
+    assert_eq!(info_failing.count_total, 0, "failing: {info_failing:?}");
     assert_eq!(info_dynamic.count_total, 0, "dynamic: {info_dynamic:?}");
 }

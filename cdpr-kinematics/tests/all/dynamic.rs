@@ -5,8 +5,8 @@
 //! everything, checked against formulas written here.
 
 use cdpr_kinematics::workspace::{
-    Criteria, DynWorkspaceAnalyzer, InterferenceOptions, MetricSelection, OrientationSet, PoseGrid,
-    PositionGrid, RequiredWrench, WorkspaceAnalyzer,
+    Criteria, DynWorkspaceAnalyzer, InterferenceSettings, MetricSelection, OrientationSet,
+    PoseGrid, PositionGrid, RequiredWrench, WorkspaceAnalyzer,
 };
 use cdpr_kinematics::{
     DynTensionDistribution, FkSettings, ForwardKinematics, KinematicModel, KinematicsError,
@@ -149,7 +149,7 @@ fn compare_workspace<const N: usize, const M: usize>(
     let criteria = |wrench| Criteria {
         wrench_feasible: Some(wrench),
         wrench_closure: true,
-        interference: Some(InterferenceOptions::default()),
+        interference: Some(InterferenceSettings::default()),
         cable_length: Some(cdpr_kinematics::workspace::LengthLimits { min: 0.5, max: 4.0 }),
     };
     let boxed = RequiredWrench::GravityPlusBox {
@@ -163,7 +163,9 @@ fn compare_workspace<const N: usize, const M: usize>(
         let (af, ad) = match (af, ad) {
             (Ok(af), Ok(ad)) => (af, ad),
             (Err(f), Err(d)) => {
-                prop_assert_eq!(f, d);
+                // The error type holds an I/O error (for files), so it has no PartialEq:
+                // the same error prints the same.
+                prop_assert_eq!(format!("{f:?}"), format!("{d:?}"));
                 continue;
             }
             (f, d) => {
@@ -172,7 +174,10 @@ fn compare_workspace<const N: usize, const M: usize>(
         };
         let (mut ef, mut ed) = (af.evaluator(), ad.evaluator());
         for x in poses {
-            prop_assert_eq!(ef.evaluate(x), ed.evaluate(x));
+            match (ef.evaluate(x), ed.evaluate(x)) {
+                (Ok(f), Ok(d)) => prop_assert_eq!(f, d),
+                (f, d) => prop_assert_eq!(format!("{f:?}"), format!("{d:?}")),
+            }
         }
     }
     Ok(())

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 
 use crate::workspace_support::{Lcg, model, null_vector, planar_four_cable, suspended_four_cable};
 use cdpr_kinematics::workspace::{
-    Criteria, InterferenceOptions, LengthLimits, MetricSelection, OrientationSet, PoseGrid,
+    Criteria, InterferenceSettings, LengthLimits, MetricSelection, OrientationSet, PoseGrid,
     PositionGrid, Progress, StaticsSolver, WorkspaceAnalyzer, WorkspaceError, pose_vector,
 };
 use cdpr_model::{Cable, MotionPattern, Robot, presets};
@@ -25,7 +25,7 @@ fn hrpcable_260() -> Robot<6, 8> {
 #[test]
 fn membership_is_invariant_to_grid_order_and_thread_count() {
     let criteria = Criteria {
-        interference: Some(InterferenceOptions::default()),
+        interference: Some(InterferenceSettings::default()),
         ..Criteria::static_equilibrium()
     };
     let analyzer =
@@ -196,7 +196,24 @@ fn grids_that_do_not_fit_are_errors() {
     ));
     assert!(matches!(
         PositionGrid::new([2, 2, 2], [0.0, f64::NAN, 0.0, 1.0, 0.0, 1.0]),
-        Err(WorkspaceError::NonFinite { .. })
+        Err(WorkspaceError::NonFinite { field: "bounds.x1", index: None, .. })
+    ));
+    let crossed = PositionGrid::new([2, 2, 2], [0.0, 1.0, 1.0, 0.0, 0.0, 1.0]).unwrap_err();
+    assert_eq!(
+        crossed.to_string(),
+        "grid axis y over [1, 0] with 2 points: the lower bound exceeds the upper bound"
+    );
+    assert!(matches!(
+        OrientationSet::new(vec![Vector3::zeros(), Vector3::new(0.0, f64::NAN, 0.0)]),
+        Err(WorkspaceError::NonFinite { field: "orientation.beta", index: Some(1), .. })
+    ));
+    assert!(matches!(
+        OrientationSet::grid(Vector3::zeros(), Vector3::zeros(), [1, 0, 1]),
+        Err(WorkspaceError::NoOrientations { axis: Some(1) })
+    ));
+    assert!(matches!(
+        OrientationSet::new(vec![]),
+        Err(WorkspaceError::NoOrientations { axis: None })
     ));
     let planar = WorkspaceAnalyzer::new(
         Robot::<3, 4>::new(planar_four_cable(1.0, 1.0, 50.0)).unwrap(),
@@ -214,7 +231,18 @@ fn grids_that_do_not_fit_are_errors() {
         PositionGrid::new([3, 3, 1], [-0.5, 0.5, -0.5, 0.5, 0.0, 0.0]).unwrap(),
         OrientationSet::single(Vector3::new(0.1, 0.0, 0.0)),
     );
-    assert!(matches!(planar.evaluate_grid(&tilted, None), Err(WorkspaceError::Pattern(_))));
+    let err = planar.evaluate_grid(&tilted, None).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            WorkspaceError::Orientation {
+                pattern: MotionPattern::Planar,
+                angles: [0.1, 0.0, 0.0],
+                ..
+            }
+        ),
+        "{err}"
+    );
     let suspended = WorkspaceAnalyzer::new(
         Robot::<3, 4>::new(suspended_four_cable(1.0, 1.0, 50.0)).unwrap(),
         Criteria::static_equilibrium(),
@@ -225,11 +253,18 @@ fn grids_that_do_not_fit_are_errors() {
         PositionGrid::new([3, 3, 3], [-0.5, 0.5, -0.5, 0.5, 0.5, 1.0]).unwrap(),
         OrientationSet::single(Vector3::new(0.0, 0.0, 0.3)),
     );
-    assert!(matches!(suspended.evaluate_grid(&rotated, None), Err(WorkspaceError::Pattern(_))));
-    let mut ev = suspended.evaluator();
     assert!(matches!(
-        ev.evaluate(&SVector::<f64, 3>::new(0.0, f64::INFINITY, 1.0)),
-        Err(WorkspaceError::NonFinite { .. })
+        suspended.evaluate_grid(&rotated, None),
+        Err(WorkspaceError::Orientation { .. })
+    ));
+    let mut ev = suspended.evaluator();
+    let err = ev.evaluate(&SVector::<f64, 3>::new(0.0, f64::INFINITY, 1.0)).unwrap_err();
+    assert!(matches!(err, WorkspaceError::NonFinite { field: "pose", index: Some(1), .. }));
+    assert_eq!(err.to_string(), "`pose[1]` = inf is not finite");
+    // A pose vector of another pattern's size.
+    assert!(matches!(
+        pose_vector::<6>(MotionPattern::Planar, &Vector3::zeros(), &Vector3::zeros()),
+        Err(WorkspaceError::Dimension { field: "pose", expected: 3, got: 6 })
     ));
 }
 

@@ -4,10 +4,10 @@
 
 use crate::workspace_support::{Lcg, model, with_box};
 use cdpr_kinematics::workspace::{
-    Criteria, InterferenceOptions, InterferenceScene, MetricSelection, Obstacle, ObstacleShape,
+    Criteria, InterferenceScene, InterferenceSettings, MetricSelection, Obstacle,
     WorkspaceAnalyzer, WorkspaceError, segment_distance,
 };
-use cdpr_model::{Cable, MotionPattern, Robot, presets};
+use cdpr_model::{Cable, MotionPattern, Robot, Shape, ShapeProblem, presets};
 use nalgebra::{Rotation3, SVector, Vector3};
 
 /// The smallest distance between points sampled along both segments. It exceeds the true
@@ -94,7 +94,7 @@ fn cable_cable_touch_iff_the_centreline_distance_is_at_most_the_diameter() {
     let gap = 0.01;
     let robot = crossing_robot(gap);
     for (diameter, free) in [(0.009, true), (0.011, false)] {
-        let opts = InterferenceOptions { cable_diameter: Some(diameter), ..Default::default() };
+        let opts = InterferenceSettings::default().cable_diameter(diameter);
         let scene = InterferenceScene::new(&robot, &opts).unwrap();
         assert_eq!(
             scene.cable_pairs(),
@@ -115,7 +115,7 @@ fn cable_cable_touch_iff_the_centreline_distance_is_at_most_the_diameter() {
         assert_eq!(i.cable_cable, if free { None } else { Some((0, 1)) });
     }
     // A zero diameter only touches when the centrelines meet.
-    let opts = InterferenceOptions { cable_diameter: Some(0.0), ..Default::default() };
+    let opts = InterferenceSettings::default().cable_diameter(0.0);
     let analyzer = WorkspaceAnalyzer::new(
         robot,
         Criteria::interference_free(opts),
@@ -125,10 +125,7 @@ fn cable_cable_touch_iff_the_centreline_distance_is_at_most_the_diameter() {
     assert!(analyzer.evaluate_pose(&SVector::zeros()).unwrap().interference.unwrap().is_free());
     let touching = WorkspaceAnalyzer::new(
         crossing_robot(0.0),
-        Criteria::interference_free(InterferenceOptions {
-            cable_diameter: Some(0.0),
-            ..Default::default()
-        }),
+        Criteria::interference_free(InterferenceSettings::default().cable_diameter(0.0)),
         MetricSelection::default(),
     )
     .unwrap();
@@ -153,7 +150,7 @@ fn cube_robot(anchor_1_z: f64) -> Robot<3, 3> {
 
 #[test]
 fn cable_through_the_platform_is_found_and_own_attachments_are_excluded() {
-    let opts = InterferenceOptions { cable_cable: false, ..Default::default() };
+    let opts = InterferenceSettings::default().cable_cable(false);
     for (z, expected) in [(3.0, Some(1)), (-3.0, None)] {
         let robot = cube_robot(z);
         let scene = InterferenceScene::new(&robot, &opts).unwrap();
@@ -175,11 +172,7 @@ fn cable_through_the_platform_is_found_and_own_attachments_are_excluded() {
         );
     }
     // Without a clearance every cable "touches" the platform at its own attachment.
-    let no_clearance = InterferenceOptions {
-        cable_cable: false,
-        attachment_clearance: Some(0.0),
-        ..Default::default()
-    };
+    let no_clearance = InterferenceSettings::default().cable_cable(false).attachment_clearance(0.0);
     let analyzer = WorkspaceAnalyzer::new(
         cube_robot(-3.0),
         Criteria::interference_free(no_clearance),
@@ -203,12 +196,10 @@ fn obstacles_are_hit_at_the_closed_form_distance() {
     let robot = cube_robot(-3.0);
     let r = 0.003; // cable radius
     let check = |obstacle: Obstacle| {
-        let opts = InterferenceOptions {
-            cable_cable: false,
-            cable_platform: false,
-            obstacles: vec![obstacle],
-            ..Default::default()
-        };
+        let opts = InterferenceSettings::default()
+            .cable_cable(false)
+            .cable_platform(false)
+            .obstacles(vec![obstacle]);
         let a = WorkspaceAnalyzer::new(
             robot.clone(),
             Criteria::interference_free(opts),
@@ -242,7 +233,7 @@ fn obstacles_are_hit_at_the_closed_form_distance() {
     assert_eq!(check(turned).cable_obstacle, Some((0, 0)));
     // A tetrahedron with a vertex pointing at the cable.
     let tetra = |tip: f64| {
-        Obstacle::convex_mesh(vec![
+        Obstacle::convex_hull(vec![
             Vector3::new(tip, 0.0, 1.5),
             Vector3::new(0.5, -0.2, 1.3),
             Vector3::new(0.5, 0.2, 1.3),
@@ -253,16 +244,69 @@ fn obstacles_are_hit_at_the_closed_form_distance() {
     assert_eq!(check(tetra(0.01)).cable_obstacle, None);
 }
 
+/// The one shape type places its centre in its own frame, for obstacles as for the
+/// platform: a box offset along the obstacle's x, the obstacle turned 90 degrees about z,
+/// lies along the base y.
+#[test]
+fn a_shape_centre_is_placed_in_its_frame() {
+    let robot = cube_robot(-3.0);
+    let r = 0.003; // cable radius
+    let check = |gap: f64| {
+        let shape = Shape::Box {
+            center: Vector3::new(gap + 0.05, 0.0, 0.0),
+            half_extents: Vector3::new(0.05, 0.02, 0.05),
+        };
+        let mut obstacle = Obstacle::new(shape, Vector3::new(0.0, 0.0, 2.0));
+        obstacle.rotation =
+            *Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2).matrix();
+        let opts = InterferenceSettings::default().cable_cable(false).obstacle(obstacle);
+        let a = WorkspaceAnalyzer::new(
+            robot.clone(),
+            Criteria::interference_free(opts),
+            MetricSelection::default(),
+        )
+        .unwrap();
+        a.evaluate_pose(&SVector::zeros()).unwrap().interference.unwrap().cable_obstacle
+    };
+    // The near face is at y = gap from cable 0 (x = y = 0): it touches iff gap <= r. (A
+    // centre left unturned, at x = gap + 0.05, would put the face 0.03 m further away.)
+    assert_eq!(check(r - 1e-4), Some((0, 0)));
+    assert_eq!(check(r + 1e-4), None);
+}
+
+/// A ball platform, off the reference point, against a ball obstacle: they touch iff the
+/// distance of the centres is at most the sum of the radii.
+#[test]
+fn a_ball_platform_against_a_ball_obstacle() {
+    let mut model = cube_robot(-3.0).model().clone();
+    model.platform.shape = Some(Shape::Ball { center: Vector3::new(0.0, 0.0, 0.05), radius: 0.1 });
+    let robot = Robot::<3, 3>::new(model).unwrap();
+    let check = |x: f64| {
+        let opts = InterferenceSettings::default()
+            .cable_cable(false)
+            .cable_platform(false)
+            .obstacle(Obstacle::ball(Vector3::new(1.0, 0.0, 0.05), 0.2));
+        let a = WorkspaceAnalyzer::new(
+            robot.clone(),
+            Criteria::interference_free(opts),
+            MetricSelection::default(),
+        )
+        .unwrap();
+        a.evaluate_pose(&SVector::<f64, 3>::new(x, 0.0, 0.0)).unwrap().interference.unwrap()
+    };
+    // Centres 1 - x apart, radii 0.1 + 0.2: they touch from x = 0.7 on.
+    assert_eq!(check(0.7 - 1e-4).platform_obstacle, None);
+    assert_eq!(check(0.7 + 1e-4).platform_obstacle, Some(0));
+}
+
 #[test]
 fn platform_against_obstacles() {
     let robot = cube_robot(-3.0);
     let check = |radius: f64| {
-        let opts = InterferenceOptions {
-            cable_cable: false,
-            cable_platform: false,
-            obstacles: vec![Obstacle::ball(Vector3::new(1.0, 0.0, 0.0), radius)],
-            ..Default::default()
-        };
+        let opts = InterferenceSettings::default()
+            .cable_cable(false)
+            .cable_platform(false)
+            .obstacles(vec![Obstacle::ball(Vector3::new(1.0, 0.0, 0.0), radius)]);
         let a = WorkspaceAnalyzer::new(
             robot.clone(),
             Criteria::interference_free(opts),
@@ -281,7 +325,7 @@ fn hrpcable_is_interference_free_at_the_centre() {
     let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
     let analyzer = WorkspaceAnalyzer::new(
         robot,
-        Criteria::interference_free(InterferenceOptions::default()),
+        Criteria::interference_free(InterferenceSettings::default()),
         MetricSelection::default(),
     )
     .unwrap();
@@ -295,35 +339,45 @@ fn hrpcable_is_interference_free_at_the_centre() {
 fn bad_geometry_is_an_error() {
     let robot = cube_robot(3.0);
     let bad = |o: Obstacle| {
-        let opts = InterferenceOptions {
-            obstacles: vec![Obstacle::ball(Vector3::zeros(), 1.0), o],
-            ..Default::default()
-        };
+        let opts = InterferenceSettings::default()
+            .obstacles(vec![Obstacle::ball(Vector3::zeros(), 1.0), o]);
         InterferenceScene::new(&robot, &opts).unwrap_err()
     };
     assert!(matches!(
         bad(Obstacle::ball(Vector3::zeros(), -1.0)),
-        WorkspaceError::InvalidObstacle { index: 1, .. }
+        WorkspaceError::InvalidObstacle {
+            index: 1,
+            problem: ShapeProblem::NonPositive { field: "radius", value: -1.0 }
+        }
     ));
-    assert!(
-        bad(Obstacle::cuboid(Vector3::zeros(), Vector3::new(1.0, 0.0, 1.0)))
-            .to_string()
-            .starts_with("obstacle 2")
-    );
-    let flat = Obstacle::convex_mesh(vec![
+    let flat_box = bad(Obstacle::cuboid(Vector3::zeros(), Vector3::new(1.0, 0.0, 1.0)));
+    assert!(matches!(
+        flat_box,
+        WorkspaceError::InvalidObstacle {
+            index: 1,
+            problem: ShapeProblem::NonPositive { field: "half_extents", value: 0.0 }
+        }
+    ));
+    assert_eq!(flat_box.to_string(), "obstacle 2: `half_extents` must be positive, got 0");
+    let flat = Obstacle::convex_hull(vec![
         Vector3::zeros(),
         Vector3::x(),
         Vector3::y(),
         Vector3::new(1.0, 1.0, 0.0),
     ]);
-    assert!(matches!(bad(flat), WorkspaceError::InvalidObstacle { .. }));
+    assert!(matches!(
+        bad(flat),
+        WorkspaceError::InvalidObstacle { index: 1, problem: ShapeProblem::Flat }
+    ));
     let mut skew = Obstacle::ball(Vector3::zeros(), 1.0);
     skew.rotation[(0, 1)] = 0.5;
-    assert!(matches!(bad(skew), WorkspaceError::InvalidObstacle { .. }));
-    let opts = InterferenceOptions { cable_diameter: Some(-0.1), ..Default::default() };
+    assert!(matches!(bad(skew), WorkspaceError::InvalidObstaclePose { index: 1, .. }));
+    let mut lost = Obstacle::ball(Vector3::zeros(), 1.0);
+    lost.position.y = f64::NAN;
+    assert!(matches!(bad(lost), WorkspaceError::InvalidObstaclePose { index: 1, .. }));
+    let opts = InterferenceSettings::default().cable_diameter(-0.1);
     assert!(matches!(
         InterferenceScene::new(&robot, &opts),
         Err(WorkspaceError::OutOfRange { .. })
     ));
-    let _ = ObstacleShape::Ball { radius: 1.0 };
 }

@@ -3,7 +3,7 @@
 
 use crate::workspace_support::planar_four_cable;
 use cdpr_kinematics::workspace::{
-    Criteria, InterferenceOptions, Metric, MetricSelection, OrientationSet, Plane, PoseGrid,
+    Criteria, InterferenceSettings, Metric, MetricSelection, OrientationSet, Plane, PoseGrid,
     PositionGrid, SectionPlot, WorkspaceAnalyzer, csv_string, section_svg,
 };
 use cdpr_model::{Robot, presets};
@@ -16,7 +16,7 @@ fn hrpcable_map(
 ) -> cdpr_kinematics::workspace::WorkspaceMap {
     let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
     let criteria = Criteria {
-        interference: Some(InterferenceOptions::default()),
+        interference: Some(InterferenceSettings::default()),
         ..Criteria::static_equilibrium()
     };
     let analyzer = WorkspaceAnalyzer::new(robot, criteria, metrics).unwrap();

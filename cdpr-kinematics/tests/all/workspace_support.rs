@@ -1,8 +1,6 @@
 //! Robots and independent reference computations shared by the workspace tests.
 
-use cdpr_model::{
-    Cable, CableProperties, MotionPattern, Platform, PlatformShape, RobotModel, Winch,
-};
+use cdpr_model::{Cable, CableProperties, MotionPattern, Platform, RobotModel, Shape, Winch};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// A model with the given cables; platform at the reference point, identity inertia.
@@ -69,7 +67,7 @@ pub fn suspended_four_cable(mass: f64, lo: f64, hi: f64) -> RobotModel {
 
 /// A box platform shape.
 pub fn with_box(mut m: RobotModel, half: Vector3<f64>) -> RobotModel {
-    m.platform.shape = Some(PlatformShape::Box { center: Vector3::zeros(), half_extents: half });
+    m.platform.shape = Some(Shape::Box { center: Vector3::zeros(), half_extents: half });
     m
 }
 

@@ -69,11 +69,10 @@ use urdf_rs::{Geometry, JointType};
 
 use super::xml::{elements, line_of, parse_document};
 use crate::error::{ErrorKind, ModelError, Result};
-use crate::model::{
-    Cable, CableProperties, Platform, PlatformShape, RobotModel, STANDARD_GRAVITY, Winch,
-};
+use crate::model::{Cable, CableProperties, Platform, RobotModel, STANDARD_GRAVITY, Winch};
 use crate::pattern::MotionPattern;
 use crate::pose::{rot_x, rot_y, rot_z};
+use crate::shape::Shape;
 
 /// The platform link's name when none is given.
 pub const DEFAULT_PLATFORM_LINK: &str = "platform";
@@ -294,7 +293,7 @@ pub fn parse(text: &str, source: &str, options: &UrdfOptions) -> Result<RobotMod
 
     let shape = match link.collision.as_slice() {
         [c] if c.origin.rpy.iter().all(|&v| v == 0.0) => match &c.geometry {
-            Geometry::Box { size } => Some(PlatformShape::Box {
+            Geometry::Box { size } => Some(Shape::Box {
                 center: Vector3::from(*c.origin.xyz),
                 half_extents: Vector3::from(**size) / 2.0,
             }),

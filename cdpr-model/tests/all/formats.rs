@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use crate::common::{assert_same_robot, close, fixture};
 use cdpr_model::io::{self, caspr, urdf, wirex};
-use cdpr_model::{ErrorKind, MotionPattern, Robot, RobotModel, presets};
+use cdpr_model::{ErrorKind, MotionPattern, Robot, RobotModel, Shape, presets};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 fn example_path() -> PathBuf {
@@ -42,6 +42,94 @@ fn presets_round_trip_losslessly() {
     for name in presets::NAMES {
         assert_lossless(&presets::by_name(name).unwrap());
     }
+}
+
+/// `tests/fixtures/written/` holds files written by `cdpr model convert` before the
+/// platform shape and the obstacles became one `Shape` type (a box and a convex hull, a
+/// planar robot, a URDF import): they must still load and write back byte for byte.
+#[test]
+fn files_written_by_earlier_versions_write_back_byte_for_byte() {
+    let dir = fixture("written");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let model = io::load(&path).unwrap();
+        let written = match path.extension().and_then(|e| e.to_str()) {
+            Some("toml") => io::to_toml_string(&model).unwrap(),
+            Some("json") => io::to_json_string(&model).unwrap(),
+            _ => continue,
+        };
+        assert_eq!(written, text, "{}", path.display());
+        seen += 1;
+    }
+    assert_eq!(seen, 5, "the fixtures of {}", dir.display());
+    let hull = io::load(&dir.join("hull.json")).unwrap();
+    assert!(
+        matches!(&hull.platform.shape, Some(Shape::ConvexHull { points }) if points.len() == 4)
+    );
+    let boxed = io::load(&dir.join("hrpcable.toml")).unwrap();
+    let half_extents = Vector3::new(0.2503, 0.2749, 0.26085);
+    assert_eq!(
+        boxed.platform.shape,
+        Some(Shape::Box { center: Vector3::new(0.0, 0.0, -0.03785), half_extents })
+    );
+}
+
+#[test]
+fn a_ball_platform_round_trips_and_bad_shapes_name_the_field() {
+    let mut model = presets::hrpcable();
+    model.platform.shape = Some(Shape::Ball { center: Vector3::new(0.0, 0.0, 0.1), radius: 0.3 });
+    assert_lossless(&model);
+    let toml = io::to_toml_string(&model).unwrap();
+    assert!(
+        toml.contains(
+            "[platform.shape]\ntype = \"ball\"\ncenter = [0.0, 0.0, 0.1]\nradius = 0.3\n"
+        )
+    );
+    for (shape, kind, field) in [
+        (
+            Shape::Ball { center: Vector3::zeros(), radius: 0.0 },
+            ErrorKind::InvalidShape,
+            "platform.shape.radius",
+        ),
+        (
+            Shape::Ball { center: Vector3::new(0.0, f64::NAN, 0.0), radius: 1.0 },
+            ErrorKind::NonFinite,
+            "platform.shape.center.y",
+        ),
+        (
+            Shape::cuboid(Vector3::new(0.1, -0.1, 0.1)),
+            ErrorKind::InvalidShape,
+            "platform.shape.half_extents",
+        ),
+        (
+            Shape::ConvexHull { points: vec![Vector3::zeros(); 3] },
+            ErrorKind::InvalidShape,
+            "platform.shape.points",
+        ),
+        (
+            Shape::ConvexHull {
+                points: vec![
+                    Vector3::zeros(),
+                    Vector3::x(),
+                    Vector3::new(0.0, f64::INFINITY, 0.0),
+                    Vector3::z(),
+                ],
+            },
+            ErrorKind::NonFinite,
+            "platform.shape.points[2]",
+        ),
+    ] {
+        model.platform.shape = Some(shape);
+        let err = model.validate().unwrap_err();
+        assert_eq!((err.kind(), err.field()), (kind, Some(field)), "{err}");
+    }
+    // An unknown shape type is a parse error, as before.
+    let text = io::to_toml_string(&presets::hrpcable())
+        .unwrap()
+        .replace("type = \"box\"", "type = \"cone\"");
+    assert_eq!(io::from_toml_str(&text).unwrap_err().kind(), ErrorKind::Parse);
 }
 
 #[test]

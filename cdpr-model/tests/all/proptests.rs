@@ -5,8 +5,8 @@
 use crate::common::Rng;
 use cdpr_model::pose::rotation_from_euler_xyz;
 use cdpr_model::{
-    Cable, CableProperties, ErrorKind, MotionPattern, Platform, PlatformShape, Pulley, RobotModel,
-    Winch, io, with_dyn_robot,
+    Cable, CableProperties, ErrorKind, MotionPattern, Platform, Pulley, RobotModel, Shape, Winch,
+    io, with_dyn_robot,
 };
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
@@ -54,13 +54,14 @@ fn random_model(seed: u64) -> RobotModel {
     ));
     let inertia = turn * principal * turn.transpose();
     let inertia = (inertia + inertia.transpose()) / 2.0;
-    let shape = match rng.index(3) {
+    let shape = match rng.index(4) {
         0 => None,
-        1 => Some(PlatformShape::Box {
+        1 => Some(Shape::Box {
             center: rng.vec3(0.1),
             half_extents: rng.vec3(0.5).abs().add_scalar(0.01),
         }),
-        _ => Some(PlatformShape::ConvexHull {
+        2 => Some(Shape::Ball { center: rng.vec3(0.1), radius: ugly(&mut rng, -2, 0).abs() }),
+        _ => Some(Shape::ConvexHull {
             points: (0..4 + rng.index(5)).map(|_| rng.vec3(0.5)).collect(),
         }),
     };
