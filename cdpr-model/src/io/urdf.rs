@@ -3,7 +3,7 @@
 //! URDF describes trees of links and joints; a cable robot is read from it by names:
 //!
 //! - **Platform**: the link named `platform` ([`DEFAULT_PLATFORM_LINK`]; pick another with
-//!   [`UrdfOptions::platform_link`]). Its `<inertial>` gives the mass, the centre of mass
+//!   [`UrdfSettings::platform_link`]). Its `<inertial>` gives the mass, the centre of mass
 //!   (`<origin xyz>`, in the platform frame) and the inertia about the centre of mass,
 //!   rotated from the inertial frame (`<origin rpy>`) to the platform frame. A platform
 //!   link without `<inertial>` is an error: `urdf-rs` fills a missing tag with zeros, and
@@ -23,8 +23,8 @@
 //!   point. The prefixes are reserved: a link named `anchor_x` is an error.
 //! - **Tension limits**: the maximum is the `effort` of the anchor joint's `<limit>`
 //!   (URDF's largest actuator force; `urdf-rs` requires `velocity` in a `<limit>`, any
-//!   value), else [`UrdfOptions::tension_max`]; the minimum is
-//!   [`UrdfOptions::tension_min`] (0 N by default).
+//!   value), else [`UrdfSettings::tension_max`]; the minimum is
+//!   [`UrdfSettings::tension_min`] (0 N by default).
 //! - **Shape**: a single `<collision>` box of the platform link, unrotated, becomes the
 //!   platform's box shape.
 //!
@@ -81,9 +81,18 @@ pub const ANCHOR_PREFIX: &str = "anchor_";
 /// Links named `attachment_<i>` are the attachment points.
 pub const ATTACHMENT_PREFIX: &str = "attachment_";
 
-/// How to read a URDF file as a cable robot.
+/// How to read a URDF file as a cable robot. Build with [`UrdfSettings::default`] and
+/// the builder methods.
+///
+/// ```
+/// use cdpr_model::io::urdf::UrdfSettings;
+/// let s = UrdfSettings::default().platform_link("plate").tension_max(300.0);
+/// assert_eq!(s.platform_link, "plate");
+/// assert_eq!((s.tension_min, s.tension_max), (0.0, Some(300.0)));
+/// ```
 #[derive(Debug, Clone, PartialEq)]
-pub struct UrdfOptions {
+#[non_exhaustive]
+pub struct UrdfSettings {
     /// The link that is the platform.
     pub platform_link: String,
     /// The minimum tension of every cable (N).
@@ -92,9 +101,9 @@ pub struct UrdfOptions {
     pub tension_max: Option<f64>,
 }
 
-impl Default for UrdfOptions {
+impl Default for UrdfSettings {
     fn default() -> Self {
-        UrdfOptions {
+        UrdfSettings {
             platform_link: DEFAULT_PLATFORM_LINK.into(),
             tension_min: 0.0,
             tension_max: None,
@@ -102,19 +111,37 @@ impl Default for UrdfOptions {
     }
 }
 
-/// Loads a URDF file; `platform_link` overrides the platform link's name.
-pub fn load(path: &Path, platform_link: Option<&str>) -> Result<RobotModel> {
-    let mut options = UrdfOptions::default();
-    if let Some(l) = platform_link {
-        options.platform_link = l.to_string();
+impl UrdfSettings {
+    /// Sets [`UrdfSettings::platform_link`].
+    pub fn platform_link(mut self, link: impl Into<String>) -> Self {
+        self.platform_link = link.into();
+        self
     }
-    load_with(path, &options)
+    /// Sets [`UrdfSettings::tension_min`] (N).
+    pub fn tension_min(mut self, tension: f64) -> Self {
+        self.tension_min = tension;
+        self
+    }
+    /// Sets [`UrdfSettings::tension_max`] (N), for anchors without `<limit effort>`.
+    pub fn tension_max(mut self, tension: f64) -> Self {
+        self.tension_max = Some(tension);
+        self
+    }
 }
 
-/// Loads a URDF file with `options`.
-pub fn load_with(path: &Path, options: &UrdfOptions) -> Result<RobotModel> {
+/// Loads a URDF file; `platform_link` overrides the platform link's name.
+pub fn load(path: &Path, platform_link: Option<&str>) -> Result<RobotModel> {
+    let mut settings = UrdfSettings::default();
+    if let Some(link) = platform_link {
+        settings = settings.platform_link(link);
+    }
+    load_with(path, &settings)
+}
+
+/// Loads a URDF file with `settings`.
+pub fn load_with(path: &Path, settings: &UrdfSettings) -> Result<RobotModel> {
     let text = super::read_text(path)?;
-    parse(&text, &path.display().to_string(), options)
+    parse(&text, &path.display().to_string(), settings)
 }
 
 /// `R = Rz(yaw) Ry(pitch) Rx(roll)`, URDF's `rpy`.
@@ -123,7 +150,7 @@ fn rpy_matrix(rpy: &[f64; 3]) -> Matrix3<f64> {
 }
 
 /// Reads a URDF document; `source` names it in errors.
-pub fn parse(text: &str, source: &str, options: &UrdfOptions) -> Result<RobotModel> {
+pub fn parse(text: &str, source: &str, settings: &UrdfSettings) -> Result<RobotModel> {
     // roxmltree for line numbers and for what urdf-rs cannot tell (a missing <inertial>).
     let doc = parse_document(text, source)?;
     let root = doc.root_element();
@@ -142,7 +169,7 @@ pub fn parse(text: &str, source: &str, options: &UrdfOptions) -> Result<RobotMod
     let robot = urdf_rs::read_from_string(text).map_err(|e| {
         ModelError::new(ErrorKind::Parse).with_file(source).with_detail(format!("URDF: {e}"))
     })?;
-    let platform_name = options.platform_link.as_str();
+    let platform_name = settings.platform_link.as_str();
     let link = robot.links.iter().find(|l| l.name == platform_name).ok_or_else(|| {
         err(
             line_of(root),
@@ -278,7 +305,7 @@ pub fn parse(text: &str, source: &str, options: &UrdfOptions) -> Result<RobotMod
     }
     let mut cables = Vec::with_capacity(a_keys.len());
     for (k, (anchor, effort, joint)) in &anchors {
-        let tension_max = effort.or(options.tension_max).ok_or_else(|| {
+        let tension_max = effort.or(settings.tension_max).ok_or_else(|| {
             err(
                 line_of_named("joint", joint),
                 "tension_max",
@@ -288,7 +315,7 @@ pub fn parse(text: &str, source: &str, options: &UrdfOptions) -> Result<RobotMod
             )
             .with_cable(cables.len())
         })?;
-        cables.push(Cable::new(*anchor, attachments[k], options.tension_min, tension_max));
+        cables.push(Cable::new(*anchor, attachments[k], settings.tension_min, tension_max));
     }
 
     let shape = match link.collision.as_slice() {

@@ -181,7 +181,7 @@ fn the_box_robot_is_the_same_in_every_format() {
     let native = io::load(&fixture("box.toml")).unwrap();
     let wcrfx = io::load(&fixture("box.wcrfx")).unwrap();
     let caspr = io::load(&fixture("caspr_box")).unwrap();
-    let options = urdf::UrdfOptions { tension_min: 5.0, ..Default::default() };
+    let options = urdf::UrdfSettings::default().tension_min(5.0);
     let urdf = urdf::load_with(&fixture("box.urdf"), &options).unwrap();
     for other in [&wcrfx, &caspr, &urdf] {
         assert_same_robot(&native, other, 1e-12);
@@ -471,7 +471,7 @@ fn urdf_naming_convention() {
     assert!(robot.wrench_matrix(&SVector::zeros()).iter().all(|v| v.is_finite()));
     // A planar joint about another axis is not a 2T1R robot in the xy plane.
     let text = std::fs::read_to_string(fixture("planar.urdf")).unwrap();
-    let opts = urdf::UrdfOptions { platform_link: "plate".into(), ..Default::default() };
+    let opts = urdf::UrdfSettings::default().platform_link("plate");
     for axis in ["1 0 0", "0 0 0"] {
         let tilted = text.replace("<axis xyz=\"0 0 1\"/>", &format!("<axis xyz=\"{axis}\"/>"));
         assert_ne!(tilted, text);
@@ -509,7 +509,7 @@ fn urdf_missing_inertial_is_an_error_not_a_zero_mass() {
 #[test]
 fn urdf_convention_errors() {
     let text = box_urdf();
-    let opts = urdf::UrdfOptions::default();
+    let opts = urdf::UrdfSettings::default();
     // An attachment without its anchor.
     let broken = text.replace("<child link=\"anchor_8\"/>", "<child link=\"anchor_9\"/>");
     let err = urdf::parse(&broken, "u", &opts).unwrap_err();
@@ -522,7 +522,7 @@ fn urdf_convention_errors() {
         (err.kind(), err.cable(), err.field()),
         (ErrorKind::Parse, Some(0), Some("tension_max"))
     );
-    let with_default = urdf::UrdfOptions { tension_max: Some(300.0), ..Default::default() };
+    let with_default = urdf::UrdfSettings::default().tension_max(300.0);
     let model = urdf::parse(&broken, "u", &with_default).unwrap();
     assert_eq!((model.cables[0].tension_max, model.cables[1].tension_max), (300.0, 800.0));
     // An attachment hanging from the world.
