@@ -25,11 +25,13 @@ fn tmp(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-/// Runs `cdpr model show --robot spec`, which must succeed with JSON on stdout.
+/// Runs `cdpr model show --robot spec`, which must succeed with JSON on stdout and
+/// nothing on stderr but warnings about defaulted numbers.
 fn show(spec: &str) -> Value {
     let out = cdpr(&["model", "show", "--robot", spec]);
     assert!(out.status.success(), "{spec}: {}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.stderr.is_empty(), "{spec}: stderr {}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.lines().all(|l| l.starts_with("warning: ")), "{spec}: stderr {stderr}");
     serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{spec}: not JSON: {e}"))
 }
 
@@ -170,7 +172,7 @@ fn robot_specs_of_every_kind() {
 
 #[test]
 fn validate_prints_one_line() {
-    let out = cdpr(&["model", "validate", &fixture("box.wcrfx")]);
+    let out = cdpr(&["model", "validate", &fixture("box.toml")]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(text.trim_end().lines().count(), 1, "{text}");
@@ -178,7 +180,49 @@ fn validate_prints_one_line() {
     assert!(out.stderr.is_empty());
     let out = cdpr(&["model", "validate", "planar4"]);
     assert!(out.status.success());
-    assert!(String::from_utf8(out.stdout).unwrap().contains("2T1R, n = 3, m = 4"));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("2T1R, n = 3, m = 4") && text.trim_end().lines().count() == 1);
+}
+
+/// A model whose file leaves out the winch or the cable material (CASPR and URDF never
+/// have them) says so: `validate` adds a warning line naming each defaulted number with
+/// its value, `show` prints the warning on stderr and the same JSON as before on stdout.
+#[test]
+fn defaulted_numbers_are_named() {
+    for spec in [fixture("caspr_box"), fixture("box.urdf")] {
+        let out = cdpr(&["model", "validate", &spec]);
+        assert!(out.status.success());
+        let text = String::from_utf8(out.stdout).unwrap();
+        let lines: Vec<&str> = text.trim_end().lines().collect();
+        assert_eq!(lines.len(), 2, "{text}");
+        assert!(lines[0].starts_with("ok: box (3T3R"), "{text}");
+        for field in [
+            "winch.drum_radius = 0.075",
+            "winch.gear_ratio = 25",
+            "winch.motor_speed_limit = ",
+            "cable_properties.axial_stiffness = ",
+            "cable_properties.damping = ",
+            "cable_properties.mass_per_metre = 0.14",
+            "cable_properties.diameter = 0.006",
+        ] {
+            assert!(lines[1].starts_with("warning: box: ") && lines[1].contains(field), "{text}");
+        }
+        let out = cdpr(&["model", "show", "--robot", &spec]);
+        assert!(out.status.success());
+        let stderr = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(stderr.trim_end(), lines[1], "show warns as validate does");
+        // The JSON is the native copy's, which writes every number and warns about none.
+        let copy = tmp("defaulted.toml");
+        assert!(cdpr(&["model", "convert", &spec, copy.to_str().unwrap()]).status.success());
+        let native = cdpr(&["model", "show", "--robot", copy.to_str().unwrap()]);
+        assert!(native.stderr.is_empty(), "{}", String::from_utf8_lossy(&native.stderr));
+        assert_eq!(out.stdout, native.stdout);
+    }
+    // The WireX box gives its winch and rope; only the damping ratio is the default.
+    let out = cdpr(&["model", "validate", &fixture("box.wcrfx")]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("defaults used: cable_properties.damping = "), "{text}");
+    assert!(!text.contains("winch."), "{text}");
 }
 
 fn assert_bad_input(out: &Output, needle: &str) {

@@ -192,6 +192,7 @@ fn planar_model() -> RobotModel {
             shape: None,
         },
         gravity: Vector3::new(0.0, -9.81, 0.0),
+        defaulted: Vec::new(),
     }
 }
 

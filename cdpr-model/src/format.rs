@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ErrorKind, ModelError, Result};
-use crate::model::{Cable, CableProperties, Platform, Pulley, RobotModel, Winch};
+use crate::model::{Cable, CableProperties, DefaultedField, Platform, Pulley, RobotModel, Winch};
 use crate::pattern::MotionPattern;
 use crate::shape::Shape;
 
@@ -34,10 +34,12 @@ pub struct ModelFile {
     pub gravity: Option<[f64; 3]>,
     /// The cables, in order.
     pub cables: Vec<CableEntry>,
-    /// The winch; HRPCable's when absent.
+    /// The winch; HRPCable's when absent (and the model's
+    /// [`defaulted`](RobotModel::defaulted) says so).
     #[serde(default)]
     pub winch: Option<WinchEntry>,
-    /// The cable material; a 6 mm rope when absent.
+    /// The cable material; a 6 mm rope when absent (and the model's
+    /// [`defaulted`](RobotModel::defaulted) says so).
     #[serde(default)]
     pub cable_properties: Option<CablePropertiesEntry>,
     /// The platform.
@@ -203,6 +205,13 @@ impl ModelFile {
                 tension_max: c.tension_max,
             });
         }
+        let mut defaulted = Vec::new();
+        if self.winch.is_none() {
+            defaulted.extend(DefaultedField::WINCH);
+        }
+        if self.cable_properties.is_none() {
+            defaulted.extend(DefaultedField::CABLE_PROPERTIES);
+        }
         let winch = self.winch.map_or_else(Winch::default, |w| Winch {
             drum_radius: w.drum_radius,
             gear_ratio: w.gear_ratio,
@@ -230,6 +239,7 @@ impl ModelFile {
             gravity: self
                 .gravity
                 .map_or(Vector3::new(0.0, 0.0, -crate::model::STANDARD_GRAVITY), Vector3::from),
+            defaulted,
         };
         model.validate()?;
         Ok(model)

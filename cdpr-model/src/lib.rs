@@ -79,7 +79,9 @@ pub mod presets;
 
 pub use dispatch::{FixedSizeVisitor, FixedSizes, StandardSizes, Visit};
 pub use error::{ErrorKind, ModelError, Result, SingularityError};
-pub use model::{Cable, CableProperties, Platform, Pulley, RobotModel, STANDARD_GRAVITY, Winch};
+pub use model::{
+    Cable, CableProperties, DefaultedField, Platform, Pulley, RobotModel, STANDARD_GRAVITY, Winch,
+};
 pub use pattern::MotionPattern;
 pub use robot::{
     CableAllocator, CablePoints, CableVector, DynRobot, DynamicsTerms, GenericRobot, PlatformFrame,

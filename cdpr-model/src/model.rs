@@ -124,9 +124,89 @@ pub struct Platform {
     pub shape: Option<Shape>,
 }
 
+/// A number of a [`RobotModel`] that its file did not give and that was filled in with a
+/// default (an importer's [`Winch::default`], [`CableProperties::default`], a default
+/// maximum tension), recorded in [`RobotModel::defaulted`] so that tools can say so
+/// instead of silently using, say, HRPCable's winch for another robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[non_exhaustive]
+pub enum DefaultedField {
+    /// [`Winch::drum_radius`].
+    DrumRadius,
+    /// [`Winch::gear_ratio`].
+    GearRatio,
+    /// [`Winch::motor_speed_limit`].
+    MotorSpeedLimit,
+    /// [`CableProperties::axial_stiffness`] (or the modulus it is computed from).
+    AxialStiffness,
+    /// [`CableProperties::damping`] (or the damping ratio it is computed from).
+    Damping,
+    /// [`CableProperties::mass_per_metre`].
+    MassPerMetre,
+    /// [`CableProperties::diameter`].
+    CableDiameter,
+    /// The maximum tension of the cables ([`Cable::tension_max`]).
+    TensionMax,
+}
+
+impl DefaultedField {
+    /// The winch's fields, all defaulted when a file has no winch.
+    pub const WINCH: [DefaultedField; 3] =
+        [DefaultedField::DrumRadius, DefaultedField::GearRatio, DefaultedField::MotorSpeedLimit];
+
+    /// The cable material's fields, all defaulted when a file has none.
+    pub const CABLE_PROPERTIES: [DefaultedField; 4] = [
+        DefaultedField::AxialStiffness,
+        DefaultedField::Damping,
+        DefaultedField::MassPerMetre,
+        DefaultedField::CableDiameter,
+    ];
+
+    /// The field's name in the native format: `winch.drum_radius`,
+    /// `cable_properties.damping`, `cables.tension_max`, ...
+    pub const fn name(self) -> &'static str {
+        match self {
+            DefaultedField::DrumRadius => "winch.drum_radius",
+            DefaultedField::GearRatio => "winch.gear_ratio",
+            DefaultedField::MotorSpeedLimit => "winch.motor_speed_limit",
+            DefaultedField::AxialStiffness => "cable_properties.axial_stiffness",
+            DefaultedField::Damping => "cable_properties.damping",
+            DefaultedField::MassPerMetre => "cable_properties.mass_per_metre",
+            DefaultedField::CableDiameter => "cable_properties.diameter",
+            DefaultedField::TensionMax => "cables.tension_max",
+        }
+    }
+
+    /// The value `model` holds for the field (SI units; the first cable's for
+    /// [`DefaultedField::TensionMax`], `NaN` for a model without cables).
+    pub fn value(self, model: &RobotModel) -> f64 {
+        let (w, c) = (&model.winch, &model.cable_properties);
+        match self {
+            DefaultedField::DrumRadius => w.drum_radius,
+            DefaultedField::GearRatio => w.gear_ratio,
+            DefaultedField::MotorSpeedLimit => w.motor_speed_limit,
+            DefaultedField::AxialStiffness => c.axial_stiffness,
+            DefaultedField::Damping => c.damping,
+            DefaultedField::MassPerMetre => c.mass_per_metre,
+            DefaultedField::CableDiameter => c.diameter,
+            DefaultedField::TensionMax => model.cables.first().map_or(f64::NAN, |c| c.tension_max),
+        }
+    }
+}
+
+impl core::fmt::Display for DefaultedField {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// A complete robot definition. Validate it with [`RobotModel::validate`] (every
 /// constructor of [`Robot`](crate::Robot) does).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// `==` compares the robot, not where its numbers came from: [`RobotModel::defaulted`]
+/// is left out, so that a model and its native copy (which writes every number
+/// explicitly) are equal.
+#[derive(Debug, Clone)]
 pub struct RobotModel {
     /// Human-readable name.
     pub name: String,
@@ -142,6 +222,34 @@ pub struct RobotModel {
     pub platform: Platform,
     /// Gravity in the base frame (m/s^2), `(0, 0, -9.81)` by default.
     pub gravity: Vector3<f64>,
+    /// The fields that the file this model was read from did not give and that were
+    /// filled in with defaults, in [`DefaultedField`] order; empty for models built in
+    /// code and for files that give everything. Not written to files (the native writer
+    /// writes every number), not validated, not compared by `==`.
+    pub defaulted: Vec<DefaultedField>,
+}
+
+impl PartialEq for RobotModel {
+    fn eq(&self, other: &Self) -> bool {
+        // Destructured, so that a new field must be considered here.
+        let RobotModel {
+            name,
+            motion_pattern,
+            cables,
+            winch,
+            cable_properties,
+            platform,
+            gravity,
+            defaulted: _,
+        } = self;
+        *name == other.name
+            && *motion_pattern == other.motion_pattern
+            && *cables == other.cables
+            && *winch == other.winch
+            && *cable_properties == other.cable_properties
+            && *platform == other.platform
+            && *gravity == other.gravity
+    }
 }
 
 impl RobotModel {
@@ -160,12 +268,21 @@ impl RobotModel {
         self.cable_count() as isize - self.dof() as isize
     }
 
-    /// Sets the same tension limits on every cable.
+    /// Sets the same tension limits on every cable (the maximum is then no longer a
+    /// default, if it was one).
     pub fn set_tension_limits(&mut self, tension_min: f64, tension_max: f64) {
         for c in &mut self.cables {
             c.tension_min = tension_min;
             c.tension_max = tension_max;
         }
+        self.defaulted.retain(|&f| f != DefaultedField::TensionMax);
+    }
+
+    /// Records that `fields` were filled in with defaults (kept sorted, without repeats).
+    pub fn mark_defaulted(&mut self, fields: impl IntoIterator<Item = DefaultedField>) {
+        self.defaulted.extend(fields);
+        self.defaulted.sort_unstable();
+        self.defaulted.dedup();
     }
 
     /// Checks everything the math relies on. The error names the cable, field and value.

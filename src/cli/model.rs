@@ -20,7 +20,8 @@ pub enum ModelCommand {
         #[arg(long)]
         robot: String,
     },
-    /// Check a model file: exit 0 with a one-line summary, or 2 with the error.
+    /// Check a model file: exit 0 with a one-line summary (and a warning line naming the
+    /// numbers the file does not give, filled in with defaults), or 2 with the error.
     Validate {
         /// The robot spec, as for `--robot`.
         path: String,
@@ -55,20 +56,49 @@ pub fn model_json(model: &RobotModel) -> Value {
     v
 }
 
+/// The warning about the numbers `model`'s file did not give and that were filled in with
+/// defaults (an importer's winch, rope or maximum tension), naming each with its value;
+/// `None` when there are none.
+pub fn defaults_warning(model: &RobotModel) -> Option<String> {
+    if model.defaulted.is_empty() {
+        return None;
+    }
+    let fields: Vec<String> =
+        model.defaulted.iter().map(|f| format!("{} = {}", f.name(), f.value(model))).collect();
+    Some(format!(
+        "warning: {}: not in the file, defaults used: {} (edit a native copy, from `cdpr model \
+         convert`, to give the robot's own)",
+        model.name,
+        fields.join(", ")
+    ))
+}
+
 /// Runs a `cdpr model` subcommand.
 pub fn run(cmd: &ModelCommand) -> CmdResult {
     match cmd {
-        ModelCommand::Show { robot } => to_json(&model_json(&load_robot(robot)?)),
+        ModelCommand::Show { robot } => {
+            let m = load_robot(robot)?;
+            // On stderr: stdout stays the model's JSON.
+            if let Some(warning) = defaults_warning(&m) {
+                eprintln!("{warning}");
+            }
+            to_json(&model_json(&m))
+        }
         ModelCommand::Validate { path } => {
             let m = load_robot(path)?;
-            Ok(format!(
+            let mut text = format!(
                 "ok: {} ({}, n = {}, m = {} cables, platform {} kg)",
                 m.name,
                 m.motion_pattern,
                 m.dof(),
                 m.cable_count(),
                 m.platform.mass
-            ))
+            );
+            if let Some(warning) = defaults_warning(&m) {
+                text.push('\n');
+                text.push_str(&warning);
+            }
+            Ok(text)
         }
         ModelCommand::Convert { input, output } => {
             let m = load_robot(input)?;

@@ -127,6 +127,7 @@ pub fn suspended8() -> RobotModel {
             shape: None,
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
+        defaulted: Vec::new(),
     }
 }
 
@@ -155,6 +156,7 @@ pub fn planar4_in_code() -> RobotModel {
         },
         // In the plane, so that the planar gravity wrench is not zero.
         gravity: Vector3::new(0.0, -9.81, 0.0),
+        defaulted: Vec::new(),
     }
 }
 
@@ -198,6 +200,7 @@ pub fn octahedron6() -> RobotModel {
             shape: None,
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
+        defaulted: Vec::new(),
     }
 }
 
@@ -223,5 +226,6 @@ pub fn tripod3() -> RobotModel {
             shape: None,
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
+        defaulted: Vec::new(),
     }
 }

@@ -23,6 +23,7 @@ pub fn model(
             shape: None,
         },
         gravity,
+        defaulted: Vec::new(),
     }
 }
 

@@ -31,7 +31,7 @@
 //! CASPR's planar files give `Ixx = Iyy = 0`, which is legal here: a planar platform only
 //! uses `Izz`. The winch and cable material are not part of CASPR models, so the
 //! defaults ([`Winch::default`](crate::Winch), [`CableProperties::default`](crate::CableProperties))
-//! apply. Unknown elements and attributes are ignored; a missing number is an
+//! apply, and the model's [`defaulted`](RobotModel::defaulted) lists their fields. Unknown elements and attributes are ignored; a missing number is an
 //! [`ErrorKind::Parse`] error with the file, element and line.
 
 use std::format;
@@ -46,7 +46,9 @@ use super::xml::{
     child, elements, error_at, line_of, parse_document, required_child, text_f64, text_numbers,
 };
 use crate::error::{ErrorKind, ModelError, Result};
-use crate::model::{Cable, CableProperties, Platform, RobotModel, STANDARD_GRAVITY, Winch};
+use crate::model::{
+    Cable, CableProperties, DefaultedField, Platform, RobotModel, STANDARD_GRAVITY, Winch,
+};
 use crate::pattern::MotionPattern;
 
 /// Loads the CASPR model in `dir`: the one `*_bodies.xml` and the one `*_cables.xml`
@@ -145,7 +147,7 @@ pub fn parse_with_cable_set(
         }
         com.z = 0.0;
     }
-    let model = RobotModel {
+    let mut model = RobotModel {
         name: body.name,
         motion_pattern: body.pattern,
         cables: cable_list,
@@ -153,7 +155,9 @@ pub fn parse_with_cable_set(
         cable_properties: CableProperties::default(),
         platform: Platform { mass: body.mass, com, inertia: body.inertia, shape: None },
         gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
+        defaulted: Vec::new(),
     };
+    model.mark_defaulted(DefaultedField::WINCH.into_iter().chain(DefaultedField::CABLE_PROPERTIES));
     model.validate().map_err(|e| e.with_file(format!("{bodies_source}, {cables_source}")))?;
     Ok(model)
 }

@@ -28,7 +28,8 @@
 //! - **Shape**: a single `<collision>` box of the platform link, unrotated, becomes the
 //!   platform's box shape.
 //!
-//! The winch and the cable material are not in URDF; the defaults apply. A minimal file:
+//! The winch and the cable material are not in URDF; the defaults apply, and the model's
+//! [`defaulted`](RobotModel::defaulted) lists their fields. A minimal file:
 //!
 //! ```xml
 //! <robot name="two_cables">
@@ -69,7 +70,9 @@ use urdf_rs::{Geometry, JointType};
 
 use super::xml::{elements, line_of, parse_document};
 use crate::error::{ErrorKind, ModelError, Result};
-use crate::model::{Cable, CableProperties, Platform, RobotModel, STANDARD_GRAVITY, Winch};
+use crate::model::{
+    Cable, CableProperties, DefaultedField, Platform, RobotModel, STANDARD_GRAVITY, Winch,
+};
 use crate::pattern::MotionPattern;
 use crate::pose::{rot_x, rot_y, rot_z};
 use crate::shape::Shape;
@@ -337,7 +340,9 @@ pub fn parse(text: &str, source: &str, settings: &UrdfSettings) -> Result<RobotM
         cable_properties: CableProperties::default(),
         platform: Platform { mass: inertial.mass.value, com, inertia, shape },
         gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
+        defaulted: Vec::new(),
     };
+    model.mark_defaulted(DefaultedField::WINCH.into_iter().chain(DefaultedField::CABLE_PROPERTIES));
     if pattern.is_planar() {
         if super::common_z(&model.cables).is_none() {
             return Err(err(

@@ -24,7 +24,8 @@
 //! and the optional parts may be missing: without `<winch>` the [`Winch::default`] is
 //! used, without `<cable>` the [`CableProperties::default`]. A 0 in a limit or winch
 //! field (`f_max="0"`, `r_drum="0"`, ...) means "not set", as WireLib writes it. When no
-//! maximum tension is given at all, [`DEFAULT_TENSION_MAX`] is used. When several
+//! maximum tension is given at all, [`DEFAULT_TENSION_MAX`] is used. Every number filled
+//! in this way is listed in the model's [`defaulted`](RobotModel::defaulted). When several
 //! `<winch>` elements exist, the one named by the first chain's `winchtype` is used (else
 //! the first; `HRPCables.wcrfx` names a winch it does not contain).
 //!
@@ -61,7 +62,9 @@ use super::xml::{
     required_child,
 };
 use crate::error::{ErrorKind, ModelError, Result};
-use crate::model::{Cable, CableProperties, Platform, Pulley, RobotModel, STANDARD_GRAVITY, Winch};
+use crate::model::{
+    Cable, CableProperties, DefaultedField, Platform, Pulley, RobotModel, STANDARD_GRAVITY, Winch,
+};
 use crate::pattern::MotionPattern;
 
 /// The maximum tension (N) used when a file gives none (no `f_max`, no `max_cable_load`).
@@ -129,7 +132,11 @@ pub fn parse(text: &str, source: &str, default_name: &str) -> Result<RobotModel>
         max_candidates.extend(set(attr_f64(a, "max_cable_load", source)?));
         min_candidates.extend(set(attr_f64(a, "min_cable_load", source)?));
     }
-    let tension_max = max_candidates.into_iter().reduce(f64::min).unwrap_or(DEFAULT_TENSION_MAX);
+    let mut defaulted = Vec::new();
+    let tension_max = max_candidates.into_iter().reduce(f64::min).unwrap_or_else(|| {
+        defaulted.push(DefaultedField::TensionMax);
+        DEFAULT_TENSION_MAX
+    });
     let tension_min = min_candidates.into_iter().reduce(f64::max).unwrap_or(0.0);
 
     let mut cables = Vec::with_capacity(chains.len());
@@ -157,8 +164,8 @@ pub fn parse(text: &str, source: &str, default_name: &str) -> Result<RobotModel>
         None => Vector3::zeros(),
     };
 
-    let winch = read_winch(winch_el, source)?;
-    let cable_properties = read_cable(cable_el, source)?;
+    let winch = read_winch(winch_el, source, &mut defaulted)?;
+    let cable_properties = read_cable(cable_el, source, &mut defaulted)?;
 
     let name = robot.attribute("name").map(str::trim).filter(|n| !n.is_empty());
     let mut model = RobotModel {
@@ -169,7 +176,9 @@ pub fn parse(text: &str, source: &str, default_name: &str) -> Result<RobotModel>
         cable_properties,
         platform: Platform { mass, com, inertia, shape: None },
         gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
+        defaulted: Vec::new(),
     };
+    model.mark_defaulted(defaulted);
     let in_one_plane = super::common_z(&model.cables).is_some();
     match declared {
         MotionPattern::Planar if !in_one_plane => {
@@ -263,33 +272,58 @@ fn inertia_tensor(node: Node<'_, '_>, source: &str) -> Result<Matrix3<f64>> {
     Ok(m)
 }
 
-fn read_winch(winch: Option<Node<'_, '_>>, source: &str) -> Result<Winch> {
+/// The winch of `<winch>`; the fields it does not set (or sets to 0) keep
+/// [`Winch::default`] and go to `defaulted`.
+fn read_winch(
+    winch: Option<Node<'_, '_>>,
+    source: &str,
+    defaulted: &mut Vec<DefaultedField>,
+) -> Result<Winch> {
     let mut w = Winch::default();
-    let Some(winch) = winch else { return Ok(w) };
     let set = |v: Option<f64>| v.filter(|&x| x != 0.0);
-    if let Some(drum) = child(winch, "drum")
-        && let Some(r) = set(attr_f64(drum, "r_drum", source)?)
-    {
-        w.drum_radius = r;
+    let (mut drum, mut gear, mut speed) = (None, None, None);
+    if let Some(winch) = winch {
+        if let Some(d) = child(winch, "drum") {
+            drum = set(attr_f64(d, "r_drum", source)?);
+        }
+        if let Some(motor) = child(winch, "motor") {
+            gear = set(attr_f64(motor, "gear_ratio", source)?);
+            speed = set(attr_f64(motor, "angular_velocity", source)?);
+        }
     }
-    if let Some(motor) = child(winch, "motor") {
-        if let Some(g) = set(attr_f64(motor, "gear_ratio", source)?) {
-            w.gear_ratio = g;
-        }
-        if let Some(rpm) = set(attr_f64(motor, "angular_velocity", source)?) {
-            w.motor_speed_limit = rpm * core::f64::consts::TAU / 60.0;
-        }
+    match drum {
+        Some(r) => w.drum_radius = r,
+        None => defaulted.push(DefaultedField::DrumRadius),
+    }
+    match gear {
+        Some(g) => w.gear_ratio = g,
+        None => defaulted.push(DefaultedField::GearRatio),
+    }
+    match speed {
+        Some(rpm) => w.motor_speed_limit = rpm * core::f64::consts::TAU / 60.0,
+        None => defaulted.push(DefaultedField::MotorSpeedLimit),
     }
     Ok(w)
 }
 
-fn read_cable(cable: Option<Node<'_, '_>>, source: &str) -> Result<CableProperties> {
+/// The cable material of `<cable>`; what it does not set (or sets to 0) keeps
+/// [`CableProperties::default`] and goes to `defaulted`. The damping is always the
+/// default ratio times the stiffness (`cable@damping` is not read, see the module docs).
+fn read_cable(
+    cable: Option<Node<'_, '_>>,
+    source: &str,
+    defaulted: &mut Vec<DefaultedField>,
+) -> Result<CableProperties> {
     let mut p = CableProperties::default();
-    let Some(cable) = cable else { return Ok(p) };
+    let Some(cable) = cable else {
+        defaulted.extend(DefaultedField::CABLE_PROPERTIES);
+        return Ok(p);
+    };
     let set = |v: Option<f64>| v.filter(|&x| x != 0.0);
     let ratio = p.damping / p.axial_stiffness;
-    if let Some(d) = set(attr_f64(cable, "radius", source)?) {
-        p.diameter = d;
+    match set(attr_f64(cable, "radius", source)?) {
+        Some(d) => p.diameter = d,
+        None => defaulted.push(DefaultedField::CableDiameter),
     }
     if let Some(e) = set(attr_f64(cable, "elasticity", source)?) {
         p.axial_stiffness = e * core::f64::consts::PI * p.diameter * p.diameter / 4.0;
@@ -299,10 +333,13 @@ fn read_cable(cable: Option<Node<'_, '_>>, source: &str) -> Result<CableProperti
         p.axial_stiffness = default.axial_stiffness
             * (p.diameter / default.diameter)
             * (p.diameter / default.diameter);
+        defaulted.push(DefaultedField::AxialStiffness);
     }
     p.damping = ratio * p.axial_stiffness;
-    if let Some(kg_per_m) = set(attr_f64(cable, "weight", source)?) {
-        p.mass_per_metre = kg_per_m;
+    defaulted.push(DefaultedField::Damping);
+    match set(attr_f64(cable, "weight", source)?) {
+        Some(kg_per_m) => p.mass_per_metre = kg_per_m,
+        None => defaulted.push(DefaultedField::MassPerMetre),
     }
     Ok(p)
 }

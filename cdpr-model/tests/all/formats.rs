@@ -539,3 +539,52 @@ fn urdf_convention_errors() {
     let broken = text.replace("type=\"floating\"", "type=\"revolute\"");
     assert!(urdf::parse(&broken, "u", &opts).is_err());
 }
+
+/// Every importer lists the numbers it filled in with defaults, and only those: the
+/// fixtures say which parts they leave out.
+#[test]
+fn imported_models_say_what_was_defaulted() {
+    use cdpr_model::{CableProperties, DefaultedField as D, Winch};
+    let winch_and_cable: Vec<D> = D::WINCH.into_iter().chain(D::CABLE_PROPERTIES).collect();
+    // CASPR and URDF have no winch and no cable material at all.
+    let caspr = io::load(&fixture("caspr_box")).unwrap();
+    assert_eq!(caspr.defaulted, winch_and_cable);
+    let urdf = io::load(&fixture("box.urdf")).unwrap();
+    assert_eq!(urdf.defaulted, winch_and_cable);
+    for model in [&caspr, &urdf] {
+        assert_eq!(
+            (model.winch, model.cable_properties),
+            (Winch::default(), CableProperties::default())
+        );
+    }
+    // A WireX file without <winch>, <cable> or limits: everything, the maximum tension too.
+    let planar = io::load(&fixture("planar.wcrfx")).unwrap();
+    let mut everything = winch_and_cable.clone();
+    everything.push(D::TensionMax);
+    assert_eq!(planar.defaulted, everything);
+    assert_eq!(D::TensionMax.value(&planar), wirex::DEFAULT_TENSION_MAX);
+    // The box file gives its winch, rope and limits; only the damping ratio is ours.
+    let wcrfx = io::load(&fixture("box.wcrfx")).unwrap();
+    assert_eq!(wcrfx.defaulted, [D::Damping]);
+    assert_eq!(wcrfx.winch.gear_ratio, 10.0);
+    // A native file without [winch] and [cable_properties].
+    let native = io::load(&fixture("no_winch.toml")).unwrap();
+    assert_eq!(native.defaulted, winch_and_cable);
+    assert_eq!(D::DrumRadius.value(&native), Winch::default().drum_radius);
+    assert_eq!(D::DrumRadius.name(), "winch.drum_radius");
+    // Files that give everything, and the presets, have nothing defaulted.
+    for path in ["box.toml", "written/hull.toml", "written/box_urdf.toml"] {
+        assert_eq!(io::load(&fixture(path)).unwrap().defaulted, [], "{path}");
+    }
+    for name in presets::NAMES {
+        assert_eq!(presets::by_name(name).unwrap().defaulted, [], "{name}");
+    }
+    // The native copy writes every number: it is the same robot, with nothing defaulted.
+    let copy = io::from_toml_str(&io::to_toml_string(&caspr).unwrap()).unwrap();
+    assert_eq!(copy, caspr);
+    assert_eq!(copy.defaulted, []);
+    // Setting the limits replaces a defaulted maximum.
+    let mut limited = planar.clone();
+    limited.set_tension_limits(1.0, 50.0);
+    assert_eq!(limited.defaulted, winch_and_cable);
+}

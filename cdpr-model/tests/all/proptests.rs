@@ -87,6 +87,7 @@ fn random_model(seed: u64) -> RobotModel {
             shape,
         },
         gravity: Vector3::new(0.0, 0.0, -9.81) + rng.vec3(0.1),
+        defaulted: Vec::new(),
     }
 }
 
