@@ -12,18 +12,15 @@ use cdpr_kinematics::{
     ForwardKinematics, KinematicModel, TdMethod, TensionDistribution, cable_lengths, wrench_matrix,
 };
 use cdpr_model::{Robot, presets};
+use cdpr_rng::Rng;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::SVector;
 
-/// Deterministic poses and start errors (xorshift), so runs are comparable.
+/// Deterministic poses and start errors (the workspace's seeded generator), so runs are
+/// comparable.
 fn cases(count: usize) -> Vec<(SVector<f64, 6>, SVector<f64, 6>)> {
-    let mut state = 0x2545_F491_4F6C_DD1Du64;
-    let mut next = move || {
-        state ^= state >> 12;
-        state ^= state << 25;
-        state ^= state >> 27;
-        (state.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = Rng::new(0x2545_F491_4F6C_DD1D);
+    let mut next = move || rng.uniform();
     (0..count)
         .map(|_| {
             let truth = SVector::<f64, 6>::new(

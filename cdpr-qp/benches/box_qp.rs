@@ -11,15 +11,10 @@ use std::time::Duration;
 use cdpr_qp::{BoxQp, QpSolver, Settings, Simd, WarmStart};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
-/// `H = B^T B / n + 0.1 I` from a deterministic pseudo-random `B`.
+/// `H = B^T B / n + 0.1 I` from a random `B` of the workspace's seeded generator.
 fn problem(n: usize) -> (Vec<f64>, Vec<f64>) {
-    let mut s = 0x2545_f491_4f6c_dd1du64;
-    let mut rnd = || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rng = cdpr_rng::Rng::new(0x2545_f491_4f6c_dd1d);
+    let mut rnd = || rng.uniform() - 0.5;
     let b: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
     let mut h = vec![0.0; n * n];
     for j in 0..n {

@@ -865,13 +865,8 @@ mod tests {
     /// huge and values a few ulps apart.
     #[test]
     fn step_shortening_needs_no_division() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut rng = cdpr_rng::Rng::new(0x2545_f491_4f6c_dd1d);
+        let mut next = move || rng.next_u64();
         let mut checked = 0;
         for _ in 0..200_000 {
             let bits = next();

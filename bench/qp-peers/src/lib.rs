@@ -9,28 +9,9 @@ use std::time::Instant;
 
 use cdpr_qp::{BoxQp, Method, Settings, Simd, WarmStart};
 
-/// SplitMix64: seedable and dependency-free.
-#[derive(Debug, Clone)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> Self {
-        Self(seed ^ 0x9e37_79b9_7f4a_7c15)
-    }
-    /// Uniform in `[0, 1)`.
-    pub fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in `[a, b)`.
-    pub fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.unit()
-    }
-}
+/// The workspace's one seeded generator (`cdpr-rng`): the scenarios are the same on every
+/// platform.
+pub use cdpr_rng::Rng;
 
 /// One MPC period: a new `H` (column-major) and `d`.
 #[derive(Debug, Clone)]

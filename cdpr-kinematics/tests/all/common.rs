@@ -1,36 +1,22 @@
-//! Shared fixtures of the integration tests: a small random generator, robots built in
-//! code, and an independent rotation.
+//! Shared fixtures of the integration tests: the seeded generator, robots built in code,
+//! and an independent rotation.
 
 use cdpr_model::{
     Cable, CableProperties, MotionPattern, Platform, Pulley, RobotModel, Winch, presets,
 };
 use nalgebra::{Matrix3, Rotation3, SVector, Vector3};
 
-/// xorshift64*: deterministic, dependency-free.
-pub struct Rng(u64);
+/// The workspace's one seeded generator (`cdpr-rng`).
+pub use cdpr_rng::Rng;
 
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.0 = x;
-        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    /// Uniform in [0, 1).
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in [lo, hi).
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
+/// Random rotations from [`Rng`].
+pub trait RandomRotation {
     /// A uniformly random rotation (from a random unit quaternion).
-    pub fn rotation(&mut self) -> Matrix3<f64> {
+    fn rotation(&mut self) -> Matrix3<f64>;
+}
+
+impl RandomRotation for Rng {
+    fn rotation(&mut self) -> Matrix3<f64> {
         let q = nalgebra::Quaternion::new(
             self.range(-1.0, 1.0),
             self.range(-1.0, 1.0),

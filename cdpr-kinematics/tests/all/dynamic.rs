@@ -20,7 +20,7 @@ use cdpr_model::{
 use nalgebra::{DVector, SVector, Vector3};
 use proptest::prelude::*;
 
-use crate::common::{Rng, hrp_pose, hrpcable_with_pulleys, rotation_xyz};
+use crate::common::{RandomRotation, Rng, hrp_pose, hrpcable_with_pulleys, rotation_xyz};
 
 /// `a == b` to the bit (NaN equal to NaN), with the values in the message otherwise.
 fn same(a: &[f64], b: &[f64], what: &str) -> Result<(), TestCaseError> {
@@ -252,19 +252,19 @@ impl FixedSizeVisitor for Compare {
 /// none, a box-shaped platform on some.
 fn random_robot(rng: &mut Rng) -> RobotModel {
     let sizes = TestSizes::sizes();
-    let (n, m) = sizes[(rng.next_u64() % sizes.len() as u64) as usize];
+    let (n, m) = sizes[rng.index(sizes.len())];
     let pattern = match n {
         6 => MotionPattern::Spatial,
-        _ if rng.unit() < 0.5 => MotionPattern::Planar,
+        _ if rng.uniform() < 0.5 => MotionPattern::Planar,
         _ => MotionPattern::Translational,
     };
     let planar = pattern == MotionPattern::Planar;
     let mut model = if planar { presets::planar4() } else { presets::hrpcable() };
     model.motion_pattern = pattern;
-    if rng.unit() < 0.5 {
+    if rng.uniform() < 0.5 {
         model.platform.shape = None;
     }
-    let pulleys = !planar && rng.unit() < 0.3;
+    let pulleys = !planar && rng.uniform() < 0.3;
     model.cables = (0..m)
         .map(|_| {
             let z = |rng: &mut Rng, lo: f64, hi: f64| if planar { 0.0 } else { rng.range(lo, hi) };

@@ -4,7 +4,8 @@
 
 use std::sync::Mutex;
 
-use crate::workspace_support::{Lcg, model, null_vector, planar_four_cable, suspended_four_cable};
+use crate::common::Rng;
+use crate::workspace_support::{model, null_vector, planar_four_cable, suspended_four_cable};
 use cdpr_kinematics::workspace::{
     Criteria, InterferenceSettings, LengthLimits, MetricSelection, OrientationSet, PoseGrid,
     PositionGrid, Progress, StaticsSolver, WorkspaceAnalyzer, WorkspaceError, pose_vector,
@@ -56,9 +57,9 @@ fn membership_is_invariant_to_grid_order_and_thread_count() {
         })
         .collect();
     let mut order: Vec<usize> = (0..poses.len()).collect();
-    let mut rng = Lcg(3);
+    let mut rng = Rng::new(3);
     for i in (1..order.len()).rev() {
-        let j = (rng.next() * (i + 1) as f64) as usize;
+        let j = (rng.uniform() * (i + 1) as f64) as usize;
         order.swap(i, j);
     }
     let shuffled: Vec<_> = order.iter().map(|&k| poses[k]).collect();

@@ -2,7 +2,8 @@
 //! cable-platform, cable-obstacle and platform-obstacle cases with known answers.
 #![cfg(feature = "std")]
 
-use crate::workspace_support::{Lcg, model, with_box};
+use crate::common::Rng;
+use crate::workspace_support::{model, with_box};
 use cdpr_kinematics::workspace::{
     Criteria, InterferenceScene, InterferenceSettings, MetricSelection, Obstacle,
     WorkspaceAnalyzer, WorkspaceError, segment_distance,
@@ -32,7 +33,7 @@ fn brute_force(
 
 #[test]
 fn segment_distance_matches_brute_force_sampling() {
-    let mut rng = Lcg(42);
+    let mut rng = Rng::new(42);
     let mut v = || Vector3::new(rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-2.0, 2.0));
     let mut cases: Vec<[Vector3<f64>; 4]> = (0..60).map(|_| [v(), v(), v(), v()]).collect();
     // Crossing, parallel, collinear-overlapping and touching-at-an-end segments.

@@ -2,8 +2,9 @@
 //! independent algorithms.
 #![cfg(feature = "std")]
 
+use crate::common::Rng;
 use crate::workspace_support::{
-    Lcg, axis_point_mass, interval_method, null_vector, planar_four_cable, suspended_four_cable,
+    axis_point_mass, interval_method, null_vector, planar_four_cable, suspended_four_cable,
 };
 use cdpr_kinematics::workspace::{
     Criteria, MetricSelection, RequiredWrench, StaticsSolver, WorkspaceAnalyzer, capacity_margin,
@@ -137,7 +138,7 @@ fn hrpcable_heights_match_the_design_reference() {
 fn capacity_margin_sign_agrees_with_feasibility_on_hrpcable() {
     let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
     let mut solver = StaticsSolver::<6, 8>::new();
-    let mut rng = Lcg(7);
+    let mut rng = Rng::new(7);
     let (mut inside, mut outside) = (0, 0);
     for _ in 0..400 {
         let x = SVector::<f64, 6>::new(
@@ -211,7 +212,7 @@ fn check_one_redundancy<const N: usize, const M: usize>(
 #[test]
 fn planar_robot_matches_the_interval_method() {
     let robot = Robot::<3, 4>::new(planar_four_cable(2.0, 1.0, 60.0)).unwrap();
-    let mut rng = Lcg(11);
+    let mut rng = Rng::new(11);
     let poses: Vec<SVector<f64, 3>> = (0..600)
         .map(|_| {
             SVector::<f64, 3>::new(rng.range(-0.9, 0.9), rng.range(-0.9, 0.9), rng.range(-0.6, 0.6))
@@ -224,7 +225,7 @@ fn planar_robot_matches_the_interval_method() {
 #[test]
 fn suspended_robot_matches_the_interval_method() {
     let robot = Robot::<3, 4>::new(suspended_four_cable(10.0, 1.0, 100.0)).unwrap();
-    let mut rng = Lcg(5);
+    let mut rng = Rng::new(5);
     let poses: Vec<SVector<f64, 3>> = (0..600)
         .map(|_| {
             SVector::<f64, 3>::new(rng.range(-2.5, 2.5), rng.range(-2.5, 2.5), rng.range(0.0, 2.9))

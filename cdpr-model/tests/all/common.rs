@@ -22,29 +22,18 @@ pub fn corpus() -> PathBuf {
     }
 }
 
-/// A small deterministic generator (SplitMix64) for tests that want many random inputs.
-pub struct Rng(pub u64);
+/// The workspace's one seeded generator (`cdpr-rng`), for tests that want many random
+/// inputs.
+pub use cdpr_rng::Rng;
 
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in [lo, hi).
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    pub fn index(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    pub fn vec3(&mut self, half: f64) -> Vector3<f64> {
+/// Random 3-vectors from [`Rng`].
+pub trait RandomVectors {
+    /// A vector uniform in the cube `[-half, half)^3`.
+    fn vec3(&mut self, half: f64) -> Vector3<f64>;
+}
+
+impl RandomVectors for Rng {
+    fn vec3(&mut self, half: f64) -> Vector3<f64> {
         Vector3::new(self.range(-half, half), self.range(-half, half), self.range(-half, half))
     }
 }

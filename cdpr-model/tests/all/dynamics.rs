@@ -6,7 +6,7 @@
 //! `d/dt dT/dqdot - dT/dq + dV/dq = Q` are evaluated by numerical differentiation
 //! along the motion that `Robot::forward_dynamics` predicts.
 
-use crate::common::Rng;
+use crate::common::{RandomVectors, Rng};
 use cdpr_model::{Robot, presets};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -109,7 +109,7 @@ fn spatial_model(rng: &mut Rng) -> (cdpr_model::RobotModel, Body) {
 
 #[test]
 fn mass_matrix_is_spd_and_gives_the_kinetic_energy() {
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     for _ in 0..20 {
         let (model, body) = spatial_model(&mut rng);
         let robot = Robot::<6, 8>::new(model).unwrap();
@@ -134,7 +134,7 @@ fn mass_matrix_is_spd_and_gives_the_kinetic_energy() {
 
 #[test]
 fn newton_euler_matches_lagrange_spatial() {
-    let mut rng = Rng(12);
+    let mut rng = Rng::new(12);
     for _ in 0..20 {
         let (model, body) = spatial_model(&mut rng);
         let robot = Robot::<6, 8>::new(model).unwrap();
@@ -163,7 +163,7 @@ fn newton_euler_matches_lagrange_spatial() {
 #[test]
 fn lagrange_check_detects_a_wrong_coriolis_term() {
     // Dropping C t must break the check, so the check does see the velocity terms.
-    let mut rng = Rng(13);
+    let mut rng = Rng::new(13);
     let (model, body) = spatial_model(&mut rng);
     let robot = Robot::<6, 8>::new(model).unwrap();
     let q = V6::new(0.1, 0.2, 1.0, 0.3, -0.2, 0.4);
@@ -200,7 +200,7 @@ fn newton_euler_matches_lagrange_planar() {
         -mass * g.dot(&(Vector3::new(q[0], q[1], 0.0) + rz(q[2]) * com))
     };
     let unit3 = |j: usize| SVector::<f64, 3>::from_fn(|i, _| if i == j { 1.0 } else { 0.0 });
-    let mut rng = Rng(14);
+    let mut rng = Rng::new(14);
     for _ in 0..30 {
         let q = SVector::<f64, 3>::new(
             rng.range(-0.4, 0.4),
@@ -236,7 +236,7 @@ fn newton_euler_matches_lagrange_planar() {
 #[test]
 fn gravity_wrench_is_design_section_3() {
     // DESIGN section 3: g = m_p g0 [0, 0, -1, -c_y, c_x, 0] with c = R c_local.
-    let mut rng = Rng(15);
+    let mut rng = Rng::new(15);
     let (model, body) = spatial_model(&mut rng);
     let robot = Robot::<6, 8>::new(model).unwrap();
     let q = V6::new(0.2, 0.1, 1.1, -0.3, 0.5, 0.2);

@@ -2,7 +2,7 @@
 //! and breaking any one field is rejected with the right error kind, naming the cable
 //! and field.
 
-use crate::common::Rng;
+use crate::common::{RandomVectors, Rng};
 use cdpr_model::pose::rotation_from_euler_xyz;
 use cdpr_model::{
     Cable, CableProperties, ErrorKind, MotionPattern, Platform, Pulley, RobotModel, Shape, Winch,
@@ -14,7 +14,7 @@ use proptest::prelude::*;
 /// A number with a random magnitude and all its digits, to exercise the float printing.
 fn ugly(rng: &mut Rng, lo_exp: i32, hi_exp: i32) -> f64 {
     let e = lo_exp + rng.index((hi_exp - lo_exp + 1) as usize) as i32;
-    let sign = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+    let sign = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
     sign * rng.range(1.0, 10.0) * 10f64.powi(e)
 }
 
@@ -24,7 +24,7 @@ fn point(rng: &mut Rng, planar: bool, scale: f64) -> Vector3<f64> {
 }
 
 fn random_model(seed: u64) -> RobotModel {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let pattern =
         [MotionPattern::Spatial, MotionPattern::Translational, MotionPattern::Planar][rng.index(3)];
     let planar = pattern.is_planar();
@@ -32,8 +32,8 @@ fn random_model(seed: u64) -> RobotModel {
     let m = n + rng.index(5);
     let cables = (0..m)
         .map(|_| {
-            let tension_min = if rng.unit() < 0.2 { 0.0 } else { rng.range(0.0, 100.0) };
-            let pulley = (rng.unit() < 0.5).then(|| Pulley {
+            let tension_min = if rng.uniform() < 0.2 { 0.0 } else { rng.range(0.0, 100.0) };
+            let pulley = (rng.uniform() < 0.5).then(|| Pulley {
                 frame: rotation_from_euler_xyz(&rng.vec3(3.0)),
                 radius: rng.range(0.0, 0.2),
             });
@@ -131,7 +131,7 @@ fn break_model(model: &mut RobotModel, which: usize, rng: &mut Rng) -> Breakage 
             Breakage { kind: ErrorKind::TooFewCables, cable: None, field: "cables" }
         }
         4 => {
-            model.platform.mass = if rng.unit() < 0.5 { 0.0 } else { -rng.range(0.1, 10.0) };
+            model.platform.mass = if rng.uniform() < 0.5 { 0.0 } else { -rng.range(0.1, 10.0) };
             Breakage { kind: ErrorKind::NonPositiveMass, cable: None, field: "platform.mass" }
         }
         5 => {
@@ -166,7 +166,7 @@ fn break_model(model: &mut RobotModel, which: usize, rng: &mut Rng) -> Breakage 
         9 => {
             let c = &mut model.cables[i];
             c.tension_max =
-                c.tension_min - if rng.unit() < 0.3 { 0.0 } else { rng.range(0.0, 10.0) };
+                c.tension_min - if rng.uniform() < 0.3 { 0.0 } else { rng.range(0.0, 10.0) };
             if c.tension_max < 0.0 {
                 c.tension_min += -c.tension_max;
                 c.tension_max = c.tension_min;
@@ -217,7 +217,7 @@ proptest! {
     #[test]
     fn every_broken_field_is_named(seed in any::<u64>(), which in 0usize..16) {
         let mut model = random_model(seed);
-        let mut rng = Rng(seed ^ 0xABCD);
+        let mut rng = Rng::new(seed ^ 0xABCD);
         let expected = break_model(&mut model, which, &mut rng);
         let err = model.validate().unwrap_err();
         prop_assert_eq!(err.kind(), expected.kind, "{}", err);

@@ -4,7 +4,7 @@
 //! `R(h) = exp(omega^ h) R` (omega in the base frame), converted back to Euler angles, so
 //! the test does not reuse the Euler-rate map it checks.
 
-use crate::common::Rng;
+use crate::common::{RandomVectors, Rng};
 use cdpr_model::pose::{euler_xyz_from_rotation, rotation_from_euler_xyz};
 use cdpr_model::{MotionPattern, Robot, RobotModel, presets};
 use nalgebra::{Rotation3, SVector, Vector3};
@@ -40,19 +40,19 @@ fn check_spatial<const M: usize>(robot: &Robot<6, M>, rng: &mut Rng, rotated: bo
 #[test]
 fn hrpcable_identity_orientation() {
     let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
-    check_spatial(&robot, &mut Rng(1), false);
+    check_spatial(&robot, &mut Rng::new(1), false);
 }
 
 #[test]
 fn hrpcable_rotated_poses() {
     let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
-    check_spatial(&robot, &mut Rng(2), true);
+    check_spatial(&robot, &mut Rng::new(2), true);
 }
 
 #[test]
 fn ipanema1_rotated_poses() {
     let robot = Robot::<6, 8>::new(presets::ipanema1()).unwrap();
-    check_spatial(&robot, &mut Rng(3), true);
+    check_spatial(&robot, &mut Rng::new(3), true);
 }
 
 #[test]
@@ -76,7 +76,7 @@ fn a_strongly_rotated_pose_fails_if_the_moment_arm_is_unrotated() {
 #[test]
 fn planar4() {
     let robot = Robot::<3, 4>::new(presets::planar4()).unwrap();
-    let mut rng = Rng(4);
+    let mut rng = Rng::new(4);
     for _ in 0..50 {
         let x = SVector::<f64, 3>::new(
             rng.range(-0.5, 0.5),
@@ -96,7 +96,7 @@ fn translational_robot() {
     let mut model: RobotModel = presets::hrpcable();
     model.motion_pattern = MotionPattern::Translational;
     let robot = Robot::<3, 8>::new(model).unwrap();
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     for _ in 0..50 {
         let x = Vector3::new(0.0, 0.0, 1.0) + rng.vec3(0.5);
         let t = rng.vec3(1.0);
