@@ -5,8 +5,8 @@
 //! everything, checked against formulas written here.
 
 use cdpr_kinematics::workspace::{
-    Criteria, DynWorkspaceAnalyzer, InterferenceOptions, MetricSelection, OrientationSet, PoseGrid,
-    PositionGrid, RequiredWrench, WorkspaceAnalyzer,
+    Criteria, DynWorkspaceAnalyzer, InterferenceSettings, MetricSelection, OrientationSet,
+    PoseGrid, PositionGrid, RequiredWrench, WorkspaceAnalyzer,
 };
 use cdpr_kinematics::{
     DynTensionDistribution, FkSettings, ForwardKinematics, KinematicModel, KinematicsError,
@@ -20,7 +20,7 @@ use cdpr_model::{
 use nalgebra::{DVector, SVector, Vector3};
 use proptest::prelude::*;
 
-use crate::common::{Rng, hrp_pose, hrpcable_with_pulleys, rotation_xyz};
+use crate::common::{RandomRotation, Rng, hrp_pose, hrpcable_with_pulleys, rotation_xyz};
 
 /// `a == b` to the bit (NaN equal to NaN), with the values in the message otherwise.
 fn same(a: &[f64], b: &[f64], what: &str) -> Result<(), TestCaseError> {
@@ -91,7 +91,7 @@ fn compare_at<const N: usize, const M: usize>(
 
         // FK from a start off the pose, with exact and with noisy lengths.
         let start = x + SVector::<f64, N>::from_fn(|_, _| rng.range(-0.02, 0.02));
-        let settings = FkSettings { max_iterations: 30, ..FkSettings::default() };
+        let settings = FkSettings::default().max_iterations(30);
         let fk = ForwardKinematics::with_settings(model, settings);
         let noise = rng.range(0.0, 1e-3);
         let noisy: Vec<f64> = kf.lengths.iter().map(|l| l + noise * rng.range(-1.0, 1.0)).collect();
@@ -149,7 +149,7 @@ fn compare_workspace<const N: usize, const M: usize>(
     let criteria = |wrench| Criteria {
         wrench_feasible: Some(wrench),
         wrench_closure: true,
-        interference: Some(InterferenceOptions::default()),
+        interference: Some(InterferenceSettings::default()),
         cable_length: Some(cdpr_kinematics::workspace::LengthLimits { min: 0.5, max: 4.0 }),
     };
     let boxed = RequiredWrench::GravityPlusBox {
@@ -163,7 +163,9 @@ fn compare_workspace<const N: usize, const M: usize>(
         let (af, ad) = match (af, ad) {
             (Ok(af), Ok(ad)) => (af, ad),
             (Err(f), Err(d)) => {
-                prop_assert_eq!(f, d);
+                // The error type holds an I/O error (for files), so it has no PartialEq:
+                // the same error prints the same.
+                prop_assert_eq!(format!("{f:?}"), format!("{d:?}"));
                 continue;
             }
             (f, d) => {
@@ -172,7 +174,10 @@ fn compare_workspace<const N: usize, const M: usize>(
         };
         let (mut ef, mut ed) = (af.evaluator(), ad.evaluator());
         for x in poses {
-            prop_assert_eq!(ef.evaluate(x), ed.evaluate(x));
+            match (ef.evaluate(x), ed.evaluate(x)) {
+                (Ok(f), Ok(d)) => prop_assert_eq!(f, d),
+                (f, d) => prop_assert_eq!(format!("{f:?}"), format!("{d:?}")),
+            }
         }
     }
     Ok(())
@@ -247,19 +252,19 @@ impl FixedSizeVisitor for Compare {
 /// none, a box-shaped platform on some.
 fn random_robot(rng: &mut Rng) -> RobotModel {
     let sizes = TestSizes::sizes();
-    let (n, m) = sizes[(rng.next_u64() % sizes.len() as u64) as usize];
+    let (n, m) = sizes[rng.index(sizes.len())];
     let pattern = match n {
         6 => MotionPattern::Spatial,
-        _ if rng.unit() < 0.5 => MotionPattern::Planar,
+        _ if rng.uniform() < 0.5 => MotionPattern::Planar,
         _ => MotionPattern::Translational,
     };
     let planar = pattern == MotionPattern::Planar;
     let mut model = if planar { presets::planar4() } else { presets::hrpcable() };
     model.motion_pattern = pattern;
-    if rng.unit() < 0.5 {
+    if rng.uniform() < 0.5 {
         model.platform.shape = None;
     }
-    let pulleys = !planar && rng.unit() < 0.3;
+    let pulleys = !planar && rng.uniform() < 0.3;
     model.cables = (0..m)
         .map(|_| {
             let z = |rng: &mut Rng, lo: f64, hi: f64| if planar { 0.0 } else { rng.range(lo, hi) };

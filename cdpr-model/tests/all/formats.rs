@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use crate::common::{assert_same_robot, close, fixture};
 use cdpr_model::io::{self, caspr, urdf, wirex};
-use cdpr_model::{ErrorKind, MotionPattern, Robot, RobotModel, presets};
+use cdpr_model::{ErrorKind, MotionPattern, Robot, RobotModel, Shape, presets};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 fn example_path() -> PathBuf {
@@ -42,6 +42,94 @@ fn presets_round_trip_losslessly() {
     for name in presets::NAMES {
         assert_lossless(&presets::by_name(name).unwrap());
     }
+}
+
+/// `tests/fixtures/written/` holds files written by `cdpr model convert` before the
+/// platform shape and the obstacles became one `Shape` type (a box and a convex hull, a
+/// planar robot, a URDF import): they must still load and write back byte for byte.
+#[test]
+fn files_written_by_earlier_versions_write_back_byte_for_byte() {
+    let dir = fixture("written");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let model = io::load(&path).unwrap();
+        let written = match path.extension().and_then(|e| e.to_str()) {
+            Some("toml") => io::to_toml_string(&model).unwrap(),
+            Some("json") => io::to_json_string(&model).unwrap(),
+            _ => continue,
+        };
+        assert_eq!(written, text, "{}", path.display());
+        seen += 1;
+    }
+    assert_eq!(seen, 5, "the fixtures of {}", dir.display());
+    let hull = io::load(&dir.join("hull.json")).unwrap();
+    assert!(
+        matches!(&hull.platform.shape, Some(Shape::ConvexHull { points }) if points.len() == 4)
+    );
+    let boxed = io::load(&dir.join("hrpcable.toml")).unwrap();
+    let half_extents = Vector3::new(0.2503, 0.2749, 0.26085);
+    assert_eq!(
+        boxed.platform.shape,
+        Some(Shape::Box { center: Vector3::new(0.0, 0.0, -0.03785), half_extents })
+    );
+}
+
+#[test]
+fn a_ball_platform_round_trips_and_bad_shapes_name_the_field() {
+    let mut model = presets::hrpcable();
+    model.platform.shape = Some(Shape::Ball { center: Vector3::new(0.0, 0.0, 0.1), radius: 0.3 });
+    assert_lossless(&model);
+    let toml = io::to_toml_string(&model).unwrap();
+    assert!(
+        toml.contains(
+            "[platform.shape]\ntype = \"ball\"\ncenter = [0.0, 0.0, 0.1]\nradius = 0.3\n"
+        )
+    );
+    for (shape, kind, field) in [
+        (
+            Shape::Ball { center: Vector3::zeros(), radius: 0.0 },
+            ErrorKind::InvalidShape,
+            "platform.shape.radius",
+        ),
+        (
+            Shape::Ball { center: Vector3::new(0.0, f64::NAN, 0.0), radius: 1.0 },
+            ErrorKind::NonFinite,
+            "platform.shape.center.y",
+        ),
+        (
+            Shape::cuboid(Vector3::new(0.1, -0.1, 0.1)),
+            ErrorKind::InvalidShape,
+            "platform.shape.half_extents",
+        ),
+        (
+            Shape::ConvexHull { points: vec![Vector3::zeros(); 3] },
+            ErrorKind::InvalidShape,
+            "platform.shape.points",
+        ),
+        (
+            Shape::ConvexHull {
+                points: vec![
+                    Vector3::zeros(),
+                    Vector3::x(),
+                    Vector3::new(0.0, f64::INFINITY, 0.0),
+                    Vector3::z(),
+                ],
+            },
+            ErrorKind::NonFinite,
+            "platform.shape.points[2]",
+        ),
+    ] {
+        model.platform.shape = Some(shape);
+        let err = model.validate().unwrap_err();
+        assert_eq!((err.kind(), err.field()), (kind, Some(field)), "{err}");
+    }
+    // An unknown shape type is a parse error, as before.
+    let text = io::to_toml_string(&presets::hrpcable())
+        .unwrap()
+        .replace("type = \"box\"", "type = \"cone\"");
+    assert_eq!(io::from_toml_str(&text).unwrap_err().kind(), ErrorKind::Parse);
 }
 
 #[test]
@@ -93,7 +181,7 @@ fn the_box_robot_is_the_same_in_every_format() {
     let native = io::load(&fixture("box.toml")).unwrap();
     let wcrfx = io::load(&fixture("box.wcrfx")).unwrap();
     let caspr = io::load(&fixture("caspr_box")).unwrap();
-    let options = urdf::UrdfOptions { tension_min: 5.0, ..Default::default() };
+    let options = urdf::UrdfSettings::default().tension_min(5.0);
     let urdf = urdf::load_with(&fixture("box.urdf"), &options).unwrap();
     for other in [&wcrfx, &caspr, &urdf] {
         assert_same_robot(&native, other, 1e-12);
@@ -383,7 +471,7 @@ fn urdf_naming_convention() {
     assert!(robot.wrench_matrix(&SVector::zeros()).iter().all(|v| v.is_finite()));
     // A planar joint about another axis is not a 2T1R robot in the xy plane.
     let text = std::fs::read_to_string(fixture("planar.urdf")).unwrap();
-    let opts = urdf::UrdfOptions { platform_link: "plate".into(), ..Default::default() };
+    let opts = urdf::UrdfSettings::default().platform_link("plate");
     for axis in ["1 0 0", "0 0 0"] {
         let tilted = text.replace("<axis xyz=\"0 0 1\"/>", &format!("<axis xyz=\"{axis}\"/>"));
         assert_ne!(tilted, text);
@@ -421,7 +509,7 @@ fn urdf_missing_inertial_is_an_error_not_a_zero_mass() {
 #[test]
 fn urdf_convention_errors() {
     let text = box_urdf();
-    let opts = urdf::UrdfOptions::default();
+    let opts = urdf::UrdfSettings::default();
     // An attachment without its anchor.
     let broken = text.replace("<child link=\"anchor_8\"/>", "<child link=\"anchor_9\"/>");
     let err = urdf::parse(&broken, "u", &opts).unwrap_err();
@@ -434,7 +522,7 @@ fn urdf_convention_errors() {
         (err.kind(), err.cable(), err.field()),
         (ErrorKind::Parse, Some(0), Some("tension_max"))
     );
-    let with_default = urdf::UrdfOptions { tension_max: Some(300.0), ..Default::default() };
+    let with_default = urdf::UrdfSettings::default().tension_max(300.0);
     let model = urdf::parse(&broken, "u", &with_default).unwrap();
     assert_eq!((model.cables[0].tension_max, model.cables[1].tension_max), (300.0, 800.0));
     // An attachment hanging from the world.
@@ -450,4 +538,53 @@ fn urdf_convention_errors() {
     // A revolute platform joint is not a cable robot.
     let broken = text.replace("type=\"floating\"", "type=\"revolute\"");
     assert!(urdf::parse(&broken, "u", &opts).is_err());
+}
+
+/// Every importer lists the numbers it filled in with defaults, and only those: the
+/// fixtures say which parts they leave out.
+#[test]
+fn imported_models_say_what_was_defaulted() {
+    use cdpr_model::{CableProperties, DefaultedField as D, Winch};
+    let winch_and_cable: Vec<D> = D::WINCH.into_iter().chain(D::CABLE_PROPERTIES).collect();
+    // CASPR and URDF have no winch and no cable material at all.
+    let caspr = io::load(&fixture("caspr_box")).unwrap();
+    assert_eq!(caspr.defaulted, winch_and_cable);
+    let urdf = io::load(&fixture("box.urdf")).unwrap();
+    assert_eq!(urdf.defaulted, winch_and_cable);
+    for model in [&caspr, &urdf] {
+        assert_eq!(
+            (model.winch, model.cable_properties),
+            (Winch::default(), CableProperties::default())
+        );
+    }
+    // A WireX file without <winch>, <cable> or limits: everything, the maximum tension too.
+    let planar = io::load(&fixture("planar.wcrfx")).unwrap();
+    let mut everything = winch_and_cable.clone();
+    everything.push(D::TensionMax);
+    assert_eq!(planar.defaulted, everything);
+    assert_eq!(D::TensionMax.value(&planar), wirex::DEFAULT_TENSION_MAX);
+    // The box file gives its winch, rope and limits; only the damping ratio is ours.
+    let wcrfx = io::load(&fixture("box.wcrfx")).unwrap();
+    assert_eq!(wcrfx.defaulted, [D::Damping]);
+    assert_eq!(wcrfx.winch.gear_ratio, 10.0);
+    // A native file without [winch] and [cable_properties].
+    let native = io::load(&fixture("no_winch.toml")).unwrap();
+    assert_eq!(native.defaulted, winch_and_cable);
+    assert_eq!(D::DrumRadius.value(&native), Winch::default().drum_radius);
+    assert_eq!(D::DrumRadius.name(), "winch.drum_radius");
+    // Files that give everything, and the presets, have nothing defaulted.
+    for path in ["box.toml", "written/hull.toml", "written/box_urdf.toml"] {
+        assert_eq!(io::load(&fixture(path)).unwrap().defaulted, [], "{path}");
+    }
+    for name in presets::NAMES {
+        assert_eq!(presets::by_name(name).unwrap().defaulted, [], "{name}");
+    }
+    // The native copy writes every number: it is the same robot, with nothing defaulted.
+    let copy = io::from_toml_str(&io::to_toml_string(&caspr).unwrap()).unwrap();
+    assert_eq!(copy, caspr);
+    assert_eq!(copy.defaulted, []);
+    // Setting the limits replaces a defaulted maximum.
+    let mut limited = planar.clone();
+    limited.set_tension_limits(1.0, 50.0);
+    assert_eq!(limited.defaulted, winch_and_cable);
 }
