@@ -83,9 +83,15 @@
 //! # }
 //! ```
 //!
-//! Features: `std` (default) adds the workspace analysis (parry3d-f64, rayon, plotters).
-//! Without it the crate builds for `no_std` targets with `alloc` (allocation happens only
-//! when paths and tension solvers are constructed).
+//! # Features
+//!
+//! * `std` (default): the workspace analysis ([`workspace`]: interference checks with
+//!   parry3d-f64, CSV and SVG output with plotters).
+//! * `parallel` (default; implies `std`): workspace grids on rayon's thread pool; without
+//!   it they are evaluated one pose after the other, with the same answers.
+//!
+//! With `default-features = false` the crate builds for `no_std` targets with `alloc`
+//! (allocation happens only when paths and tension solvers are constructed).
 #![no_std]
 #![forbid(unsafe_code)]
 

@@ -52,9 +52,17 @@
 //! of fixed sizes instead: see [`dispatch`] ([`FixedSizes`], [`fixed_sizes!`],
 //! [`StandardSizes`]).
 //!
-//! Features: `std` (default) adds the file formats ([`io`]) and the presets; `serde`
-//! derives the native file schema. Without `std` the geometry and dynamics build for
-//! `no_std` targets (nalgebra with `libm`).
+//! # Features
+//!
+//! * `std` (default): the standard library (`std::error::Error` for [`ModelError`]).
+//! * `serde`: `Serialize`/`Deserialize` and the native file schema ([`format`]); works
+//!   without `std`.
+//! * `formats` (default; implies `std` and `serde`): the model files ([`io`]: native
+//!   TOML/JSON, URDF, WireX, CASPR; toml, serde_json, roxmltree, urdf-rs) and the
+//!   [`presets`], which are TOML files compiled into the crate.
+//!
+//! With `default-features = false` the geometry and dynamics build for `no_std` targets
+//! with `alloc` (nalgebra with `libm`).
 #![no_std]
 #![forbid(unsafe_code)]
 
@@ -71,9 +79,9 @@ pub mod robot;
 
 #[cfg(feature = "serde")]
 pub mod format;
-#[cfg(feature = "std")]
+#[cfg(feature = "formats")]
 pub mod io;
-#[cfg(feature = "std")]
+#[cfg(feature = "formats")]
 pub mod presets;
 
 pub use dispatch::{FixedSizeVisitor, FixedSizes, StandardSizes, Visit};

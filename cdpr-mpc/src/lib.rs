@@ -38,9 +38,17 @@
 //! operational space followed by a tension distribution method of `cdpr-kinematics`; it
 //! reports per step whether the wrench it asked for was feasible and `|W tau - w_d|`.
 //!
-//! Every step is allocation-free after construction. Without the default `std` feature the
-//! crate builds for `no_std` targets (with `alloc`, used at construction only). The crate
-//! README has the flop counts and a timing table over the horizons.
+//! Every step is allocation-free after construction. The crate README has the flop counts
+//! and a timing table over the horizons.
+//!
+//! # Features
+//!
+//! * `std` (default): the standard library.
+//! * `presets` (default; implies `std`): the `Mpc::hrpcable()` shortcut, which reads
+//!   cdpr-model's HRPCable preset (cdpr-model's `formats`: toml).
+//!
+//! With `default-features = false` the crate builds for `no_std` targets (with `alloc`,
+//! used at construction only).
 #![no_std]
 #![forbid(unsafe_code)]
 

@@ -330,7 +330,7 @@ impl<const N: usize, const M: usize> Mpc<N, M> {
     }
 }
 
-#[cfg(feature = "std")]
+#[cfg(feature = "presets")]
 impl Mpc<6, 8> {
     /// HRPCable (nominal limits [100, 400] N) with the paper's settings and `dt = 10 ms`.
     pub fn hrpcable() -> Result<Self, SettingsError> {

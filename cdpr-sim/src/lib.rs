@@ -45,6 +45,14 @@
 //! call), [`scenario`] (the scenario files and the paper's experiments), [`experiments`]
 //! (a scenario run with a controller, and its report). The sensor noise comes from
 //! [`Rng`] (`cdpr-rng`), seeded per run.
+//!
+//! # Features
+//!
+//! * `std` (default): always on in practice (files, clocks, threads); it exists so that
+//!   dependants can name it as for the other crates.
+//! * `formats` (default): scenario files (`Scenario::load`, file paths in
+//!   `Scenario::from_spec`; toml). Without it the built-in scenarios and scenarios built
+//!   in code still run.
 #![forbid(unsafe_code)]
 
 pub mod error;

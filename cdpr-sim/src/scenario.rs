@@ -54,7 +54,9 @@
 //! Any other field is refused, and so is a value out of its range (a negative time, a
 //! cable 0, a code beyond 0xFFFF), with an error naming the field.
 
-use std::path::{Path as FsPath, PathBuf};
+#[cfg(feature = "formats")]
+use std::path::Path as FsPath;
+use std::path::PathBuf;
 
 use cdpr_kinematics::KinematicsError;
 use serde::{Deserialize, Serialize};
@@ -303,6 +305,7 @@ pub enum ScenarioError {
     },
     /// The file is not a scenario in TOML (a syntax error, a missing or unknown field, a
     /// value of the wrong type).
+    #[cfg(feature = "formats")]
     #[error("scenario {}", .path.display())]
     Syntax {
         /// The file.
@@ -482,7 +485,8 @@ impl Scenario {
         }
     }
 
-    /// Reads and checks a scenario file.
+    /// Reads and checks a scenario file (feature `formats`).
+    #[cfg(feature = "formats")]
     pub fn load(path: &FsPath) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path)
             .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
@@ -495,10 +499,11 @@ impl Scenario {
         Ok(s)
     }
 
-    /// A built-in name or a file path.
+    /// A built-in name or a file path (files with the feature `formats` only).
     pub fn from_spec(spec: &str) -> Result<Self, ScenarioError> {
         match Scenario::builtin(spec) {
             Some(s) => Ok(s),
+            #[cfg(feature = "formats")]
             None if FsPath::new(spec).exists() => Scenario::load(FsPath::new(spec)),
             None => Err(ScenarioError::Unknown { spec: spec.to_string() }),
         }

@@ -7,6 +7,7 @@ use std::vec::Vec;
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn, SVector, U1, Vector3};
+#[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
 use cdpr_model::{CableAllocator, CablePoints, GenericRobot, MotionPattern, WrenchMatrix};
@@ -252,8 +253,8 @@ where
         self.evaluator().evaluate(x)
     }
 
-    /// Evaluates poses in parallel (rayon's global pool, or the pool this is
-    /// [`install`](rayon::ThreadPool::install)ed in). Each pose is evaluated
+    /// Evaluates poses, in parallel with the feature `parallel` (rayon's global pool, or
+    /// the pool this is `install`ed in), else one after the other. Each pose is evaluated
     /// independently from a cold start, so the answers do not depend on the order of the
     /// poses or on the number of threads.
     ///
@@ -263,11 +264,19 @@ where
     where
         Self: Sync,
     {
-        poses.par_iter().map_init(|| self.evaluator(), |ev, x| ev.evaluate(x)).collect()
+        #[cfg(feature = "parallel")]
+        {
+            poses.par_iter().map_init(|| self.evaluator(), |ev, x| ev.evaluate(x)).collect()
+        }
+        #[cfg(not(feature = "parallel"))]
+        {
+            let mut ev = self.evaluator();
+            poses.iter().map(|x| ev.evaluate(x)).collect()
+        }
     }
 
-    /// Evaluates a pose grid in parallel, calling `progress` (from worker threads) about
-    /// every 0.5 % of the poses and at the end.
+    /// Evaluates a pose grid (in parallel with the feature `parallel`), calling `progress`
+    /// (from worker threads) about every 0.5 % of the poses and at the end.
     ///
     /// # Errors
     /// A grid that does not fit the motion pattern ([`PoseGrid::validate_for`]).
@@ -287,27 +296,32 @@ where
         let mut reports = vec![PoseReport::default(); total];
         // The error of the lowest-numbered failing pose, so that the error is deterministic.
         let failure: Mutex<Option<(usize, WorkspaceError)>> = Mutex::new(None);
-        reports.par_iter_mut().enumerate().for_each_init(
-            || self.evaluator(),
-            |ev, (k, slot)| {
-                let (p, o) = grid.pose_parts(k);
-                match pose_vector::<N>(pattern, &p, &o).and_then(|x| ev.evaluate(&x)) {
-                    Ok(r) => *slot = r,
-                    Err(e) => {
-                        let mut f = failure.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-                        if f.as_ref().is_none_or(|(j, _)| k < *j) {
-                            *f = Some((k, e));
-                        }
+        let evaluate = |ev: &mut GenericPoseEvaluator<'_, N, M>,
+                        (k, slot): (usize, &mut PoseReport)| {
+            let (p, o) = grid.pose_parts(k);
+            match pose_vector::<N>(pattern, &p, &o).and_then(|x| ev.evaluate(&x)) {
+                Ok(r) => *slot = r,
+                Err(e) => {
+                    let mut f = failure.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+                    if f.as_ref().is_none_or(|(j, _)| k < *j) {
+                        *f = Some((k, e));
                     }
                 }
-                if let Some(cb) = progress {
-                    let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                    if d.is_multiple_of(step) || d == total {
-                        cb(Progress { done: d, total });
-                    }
+            }
+            if let Some(cb) = progress {
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if d.is_multiple_of(step) || d == total {
+                    cb(Progress { done: d, total });
                 }
-            },
-        );
+            }
+        };
+        #[cfg(feature = "parallel")]
+        reports.par_iter_mut().enumerate().for_each_init(|| self.evaluator(), evaluate);
+        #[cfg(not(feature = "parallel"))]
+        {
+            let mut ev = self.evaluator();
+            reports.iter_mut().enumerate().for_each(|item| evaluate(&mut ev, item));
+        }
         if let Some((_, e)) = failure.into_inner().unwrap_or_else(|poisoned| poisoned.into_inner())
         {
             return Err(e);

@@ -18,10 +18,11 @@
 //! [`condition_number`] of `W`.
 //!
 //! [`WorkspaceAnalyzer::evaluate_grid`] evaluates a [`PoseGrid`] (a [`PositionGrid`] times
-//! an [`OrientationSet`]) in parallel with rayon and returns a [`WorkspaceMap`]:
-//! membership per position, the volume, and the per-pose reports. Each pose is evaluated
-//! from a cold start, so membership does not depend on the grid order or the number of
-//! threads. [`csv_string`] and [`section_svg`] write the map out.
+//! an [`OrientationSet`]) and returns a [`WorkspaceMap`]: membership per position, the
+//! volume, and the per-pose reports. With the feature `parallel` (default) the poses are
+//! spread over rayon's thread pool. Each pose is evaluated from a cold start, so
+//! membership does not depend on the grid order or the number of threads. [`csv_string`]
+//! and [`section_svg`] write the map out.
 //!
 //! ```
 //! use cdpr_kinematics::workspace::{

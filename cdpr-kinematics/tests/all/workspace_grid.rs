@@ -12,8 +12,17 @@ use cdpr_kinematics::workspace::{
 use cdpr_model::{Cable, MotionPattern, Robot, presets};
 use nalgebra::{DMatrix, SVector, Vector3};
 
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+/// Runs `f` on a rayon pool of `threads` threads (feature `parallel`), else on this thread.
+fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        let _ = threads;
+        f()
+    }
 }
 
 fn hrpcable_260() -> Robot<6, 8> {
@@ -36,9 +45,9 @@ fn membership_is_invariant_to_grid_order_and_thread_count() {
         PositionGrid::new([13, 5, 11], [-3.0, 3.0, -1.2, 1.2, 0.2, 2.6]).unwrap(),
         orientations,
     );
-    let one = pool(1).install(|| analyzer.evaluate_grid(&grid, None)).unwrap();
-    let two = pool(2).install(|| analyzer.evaluate_grid(&grid, None)).unwrap();
-    let three = pool(3).install(|| analyzer.evaluate_grid(&grid, None)).unwrap();
+    let one = with_threads(1, || analyzer.evaluate_grid(&grid, None)).unwrap();
+    let two = with_threads(2, || analyzer.evaluate_grid(&grid, None)).unwrap();
+    let three = with_threads(3, || analyzer.evaluate_grid(&grid, None)).unwrap();
     assert_eq!(one.inside, two.inside);
     assert_eq!(one.inside, three.inside);
     assert_eq!(one.reports, two.reports);
@@ -62,7 +71,7 @@ fn membership_is_invariant_to_grid_order_and_thread_count() {
         order.swap(i, j);
     }
     let shuffled: Vec<_> = order.iter().map(|&k| poses[k]).collect();
-    let reports = pool(2).install(|| analyzer.evaluate_poses(&shuffled)).unwrap();
+    let reports = with_threads(2, || analyzer.evaluate_poses(&shuffled)).unwrap();
     for (pos, &k) in order.iter().enumerate() {
         assert_eq!(reports[pos].inside, one.reports[k].inside, "pose {k}");
     }

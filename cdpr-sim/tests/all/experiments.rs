@@ -5,7 +5,6 @@ use cdpr_hw::RunSummary;
 use cdpr_model::presets;
 use cdpr_sim::Scenario;
 use cdpr_sim::experiments::{ControllerKind, ExperimentSettings, RunReport, run_fixed};
-use cdpr_sim::scenario::ScenarioError;
 use proptest::prelude::*;
 
 /// A `--quick` run of a built-in scenario on HRPCable.
@@ -79,6 +78,7 @@ fn baseline_on_the_reduced_scenario_loses_its_wrench() {
     assert!(b.max_orientation_error_deg > m.max_orientation_error_deg);
 }
 
+#[cfg(feature = "formats")]
 #[test]
 fn scenario_files_round_trip_and_reject_bad_numbers() {
     let s = Scenario::payload();
@@ -90,7 +90,7 @@ fn scenario_files_round_trip_and_reject_bad_numbers() {
     assert_eq!(Scenario::load(&path).unwrap(), s);
     std::fs::write(&path, text.replace("tension_max = 400.0", "tension_max = 50.0")).unwrap();
     let err = Scenario::load(&path).unwrap_err();
-    let ScenarioError::Invalid { source, .. } = &err else { panic!("{err:?}") };
+    let cdpr_sim::scenario::ScenarioError::Invalid { source, .. } = &err else { panic!("{err:?}") };
     assert!(source.to_string().contains("tension_min < tension_max"), "{source}");
     let unknown = Scenario::from_spec("no-such-scenario").unwrap_err();
     assert!(unknown.to_string().contains("unknown scenario"), "{unknown}");
