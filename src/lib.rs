@@ -11,6 +11,7 @@
 //! | [`mpc`] | `cdpr-mpc` | the paper's MPC and classical baselines |
 //! | [`hw`] | `cdpr-hw` | hardware traits, tension loop, estimator, runner, supervisor |
 //! | [`sim`] | `cdpr-sim` | simulated plant, faults, replay, scenarios, experiments |
+//! | [`plot`] | this crate | every SVG figure: workspace sections, runs' time series and paths |
 //!
 //! ```
 //! let robot = cdpr::model::presets::hrpcable();
@@ -19,6 +20,7 @@
 #![forbid(unsafe_code)]
 
 pub mod experiments;
+pub mod plot;
 
 pub use cdpr_hw as hw;
 pub use cdpr_kinematics as kinematics;

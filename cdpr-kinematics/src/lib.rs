@@ -86,12 +86,14 @@
 //! # Features
 //!
 //! * `std` (default): the workspace analysis ([`workspace`]: interference checks with
-//!   parry3d-f64, CSV and SVG output with plotters).
+//!   parry3d-f64, CSV output).
 //! * `parallel` (default; implies `std`): workspace grids on rayon's thread pool; without
 //!   it they are evaluated one pose after the other, with the same answers.
 //!
 //! With `default-features = false` the crate builds for `no_std` targets with `alloc`
-//! (allocation happens only when paths and tension solvers are constructed).
+//! (allocation happens only when paths and tension solvers are constructed). The crate
+//! draws nothing: the SVG cross-sections of workspace maps are in the `cdpr` facade
+//! (`cdpr::plot`).
 #![no_std]
 #![forbid(unsafe_code)]
 

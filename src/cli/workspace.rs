@@ -29,9 +29,10 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Mutex;
 
+use cdpr::plot::{SectionPlot, write_svg};
 use cdpr_kinematics::workspace::{
     Criteria, DynWorkspaceAnalyzer, InterferenceOptions, Metric, MetricSelection, OrientationSet,
-    PoseGrid, PositionGrid, Progress, SectionPlot, write_csv, write_svg,
+    PoseGrid, PositionGrid, Progress, write_csv,
 };
 use cdpr_model::{DynRobot, MotionPattern, with_dyn_robot};
 use clap::{Args, ValueEnum};

@@ -1,8 +1,8 @@
 //! The experiments of the paper's section IV from the command line: the glue of
 //! `examples/hrpcable_pick_place` and `cdpr simulate` around the engine of `cdpr-sim`
 //! (flags, the files it writes: CSV logs, figures, `summary.json`, and the printed table).
+//! The figures are drawn by [`crate::plot::figures`].
 
-pub mod figures;
 pub mod report;
 
 use std::path::{Path as FsPath, PathBuf};
@@ -12,6 +12,8 @@ use cdpr_model::{FixedSizeVisitor, FixedSizes, MotionPattern, Robot, RobotModel,
 use cdpr_sim::experiments::{ControllerKind, ExperimentSettings, RunReport, run_fixed};
 use nalgebra::Vector3;
 use serde::Serialize;
+
+use crate::plot::figures;
 
 pub use cdpr_sim::Scenario;
 
@@ -151,7 +153,8 @@ pub fn write_run_figures<const N: usize, const M: usize>(
         ),
         &time,
         &panels,
-    )?;
+    )
+    .map_err(|e| e.to_string())?;
     let tensions: Vec<Vec<f64>> = (0..M).map(|i| col(&|r| r.measured_tensions[i])).collect();
     let commanded: Vec<Vec<f64>> = (0..M).map(|i| col(&|r| r.commanded_tensions[i])).collect();
     let named = |data: &[Vec<f64>]| -> Vec<String> {
@@ -192,7 +195,8 @@ pub fn write_run_figures<const N: usize, const M: usize>(
                 min_span: 20.0,
             },
         ],
-    )?;
+    )
+    .map_err(|e| e.to_string())?;
     Ok(vec![pose_path, tension_path])
 }
 
@@ -348,7 +352,8 @@ fn write_path_figure(
         desired,
         actual,
         &feasible,
-    )?;
+    )
+    .map_err(|e| e.to_string())?;
     Ok(Some(path))
 }
 

@@ -22,12 +22,13 @@
 //! volume, and the per-pose reports. With the feature `parallel` (default) the poses are
 //! spread over rayon's thread pool. Each pose is evaluated from a cold start, so
 //! membership does not depend on the grid order or the number of threads. [`csv_string`]
-//! and [`section_svg`] write the map out.
+//! writes the map out as CSV; the SVG cross-sections are drawn by the `cdpr` facade
+//! (`cdpr::plot`, feature `plot`), so that this crate does not depend on a plotting library.
 //!
 //! ```
 //! use cdpr_kinematics::workspace::{
 //!     Criteria, MetricSelection, OrientationSet, PoseGrid, PositionGrid, WorkspaceAnalyzer,
-//!     SectionPlot, section_svg,
+//!     csv_string,
 //! };
 //! use cdpr_model::{presets, Robot};
 //!
@@ -39,8 +40,9 @@
 //! let grid = PoseGrid::new(positions, OrientationSet::identity());
 //! let map = analyzer.evaluate_grid(&grid, None)?;
 //! println!("{} of {} positions, {:.3} m^2", map.inside_count, map.points(), map.volume);
-//! let svg = section_svg(&map, &SectionPlot::default())?;
-//! assert!(svg.contains("x (m)") && svg.contains("z (m)"));
+//! let csv = csv_string(&map);
+//! assert!(csv.starts_with("x,y,z,alpha,beta,gamma,inside,wrench_feasible,capacity_margin\n"));
+//! assert_eq!(csv.lines().count(), 1 + 9 * 7);
 //! # Ok::<(), cdpr_kinematics::workspace::WorkspaceError>(())
 //! ```
 //!
@@ -68,7 +70,7 @@ pub use interference::{
     DEFAULT_CLEARANCE_DIAMETERS, InterferenceOptions, InterferenceReport, InterferenceScene,
     Obstacle, ObstacleShape, segment_distance,
 };
-pub use output::{Plane, SectionPlot, csv_string, section_svg, write_csv, write_svg};
+pub use output::{csv_string, write_csv};
 pub use spec::{Criteria, LengthLimits, MetricSelection, RequiredWrench};
 pub use statics::{
     DynStaticsSolver, GenericStaticsSolver, RANK_TOLERANCE, StaticsSolver, capacity_margin,

@@ -4,24 +4,26 @@
 //! margin) for each limit.
 //!
 //! ```text
-//! cargo run --release -p cdpr-kinematics --example workspace_map [-- OUT_DIR]
+//! cargo run --release --example workspace_map [-- OUT_DIR]
 //! ```
 
+use std::error::Error;
 use std::time::Instant;
 
-use cdpr_kinematics::workspace::{
-    Criteria, Metric, MetricSelection, OrientationSet, PoseGrid, PositionGrid, SectionPlot,
-    WorkspaceAnalyzer, WorkspaceError, write_csv, write_svg,
+use cdpr::kinematics::workspace::{
+    Criteria, Metric, MetricSelection, OrientationSet, PoseGrid, PositionGrid, WorkspaceAnalyzer,
+    write_csv,
 };
-use cdpr_model::{Robot, presets};
+use cdpr::model::{ModelError, Robot, presets};
+use cdpr::plot::{SectionPlot, write_svg};
 
-fn hrpcable(tension_min: f64, tension_max: f64) -> Result<Robot<6, 8>, WorkspaceError> {
+fn hrpcable(tension_min: f64, tension_max: f64) -> Result<Robot<6, 8>, ModelError> {
     let mut model = presets::hrpcable();
     model.set_tension_limits(tension_min, tension_max);
-    Ok(Robot::new(model)?)
+    Robot::new(model)
 }
 
-fn main() -> Result<(), WorkspaceError> {
+fn main() -> Result<(), Box<dyn Error>> {
     let out_dir = std::env::args().nth(1).map(std::path::PathBuf::from);
     let threads = rayon::current_num_threads();
     let bounds = [-3.5, 3.5, -1.5, 1.5, 0.0, 3.0];
@@ -55,10 +57,8 @@ fn main() -> Result<(), WorkspaceError> {
             map.volume
         );
         if let Some(dir) = &out_dir {
-            std::fs::create_dir_all(dir).map_err(|e| WorkspaceError::Io {
-                path: dir.display().to_string(),
-                message: e.to_string(),
-            })?;
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("{}: cannot be created: {e}", dir.display()))?;
             let metrics = MetricSelection { capacity_margin: true, ..Default::default() };
             let analyzer =
                 WorkspaceAnalyzer::new(hrpcable(lo, hi)?, Criteria::static_equilibrium(), metrics)?;

@@ -9,8 +9,10 @@ use std::path::Path;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-/// A plotting failure, as text (the backends' error types are not `Send`).
-pub type FigureResult = Result<(), String>;
+use super::PlotError;
+
+/// The figures' result: the file is written, or why not.
+pub type FigureResult = Result<(), PlotError>;
 
 const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
@@ -27,8 +29,9 @@ fn color(i: usize) -> RGBColor {
     COLORS[i % COLORS.len()]
 }
 
-fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
+/// The backends' error types are not `Send`: keep their message, with the file.
+fn failed<E: std::fmt::Display>(path: &Path, e: E) -> PlotError {
+    PlotError::Figure { path: path.to_path_buf(), message: e.to_string() }
 }
 
 /// The range of all values, padded by 5 % (and at least `min_span`) so lines do not sit on
@@ -83,8 +86,8 @@ pub struct Panel<'a> {
 pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel<'_>]) -> FigureResult {
     let height = 260 * panels.len() as u32 + 60;
     let root = SVGBackend::new(path, (960, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, ("sans-serif", 22)).map_err(err)?;
+    root.fill(&WHITE).map_err(|e| failed(path, e))?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(|e| failed(path, e))?;
     let areas = root.split_evenly((panels.len(), 1));
     let t_end = time.last().copied().unwrap_or(1.0).max(1e-9);
     let t0 = time.first().copied().unwrap_or(0.0);
@@ -100,14 +103,14 @@ pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel<'_>])
             .x_label_area_size(36)
             .y_label_area_size(70)
             .build_cartesian_2d(t0..t_end, y_range)
-            .map_err(err)?;
+            .map_err(|e| failed(path, e))?;
         chart
             .configure_mesh()
             .x_desc("time (s)")
             .y_desc(panel.y_label)
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
-            .map_err(err)?;
+            .map_err(|e| failed(path, e))?;
         for (i, (name, desired, actual)) in panel.series.iter().enumerate() {
             let c = color(i);
             if !desired.is_empty() {
@@ -118,7 +121,7 @@ pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel<'_>])
                         4,
                         c.stroke_width(2),
                     ))
-                    .map_err(err)?
+                    .map_err(|e| failed(path, e))?
                     .label(format!("{name} desired"))
                     .legend(move |(x, y)| {
                         DashedPathElement::new(vec![(x, y), (x + 20, y)], 4, 3, c.stroke_width(2))
@@ -126,7 +129,7 @@ pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel<'_>])
             }
             chart
                 .draw_series(LineSeries::new(thinned(time, actual), c.stroke_width(1)))
-                .map_err(err)?
+                .map_err(|e| failed(path, e))?
                 .label(if desired.is_empty() { name.clone() } else { format!("{name} actual") })
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
@@ -142,7 +145,7 @@ pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel<'_>])
                     6,
                     grey.stroke_width(2),
                 ))
-                .map_err(err)?
+                .map_err(|e| failed(path, e))?
                 .label(label.clone())
                 .legend(move |(x, y)| {
                     DashedPathElement::new(vec![(x, y), (x + 20, y)], 5, 3, grey.stroke_width(2))
@@ -155,9 +158,9 @@ pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel<'_>])
             .border_style(BLACK)
             .label_font(("sans-serif", 12))
             .draw()
-            .map_err(err)?;
+            .map_err(|e| failed(path, e))?;
     }
-    root.present().map_err(err)
+    root.present().map_err(|e| failed(path, e))
 }
 
 /// A side or top view of a path: desired (dashed) against actual (solid), with an optional
@@ -171,8 +174,8 @@ pub fn path_view(
     feasible: &[(f64, f64)],
 ) -> FigureResult {
     let root = SVGBackend::new(path, (900, 620)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, ("sans-serif", 22)).map_err(err)?;
+    root.fill(&WHITE).map_err(|e| failed(path, e))?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(|e| failed(path, e))?;
     let xs: Vec<f64> = desired.iter().chain(actual).map(|p| p.0).collect();
     let ys: Vec<f64> = desired.iter().chain(actual).map(|p| p.1).collect();
     let x_range = padded_range(xs.iter(), 0.2);
@@ -182,19 +185,19 @@ pub fn path_view(
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(x_range, y_range)
-        .map_err(err)?;
+        .map_err(|e| failed(path, e))?;
     chart
         .configure_mesh()
         .x_desc(axis_labels.0)
         .y_desc(axis_labels.1)
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
-        .map_err(err)?;
+        .map_err(|e| failed(path, e))?;
     if !feasible.is_empty() {
         let shade = RGBColor(160, 210, 160);
         chart
             .draw_series(feasible.iter().map(|&(x, y)| Circle::new((x, y), 3, shade.filled())))
-            .map_err(err)?
+            .map_err(|e| failed(path, e))?
             .label("wrench-feasible poses")
             .legend(move |(x, y)| Circle::new((x + 10, y), 4, shade.filled()));
     }
@@ -202,14 +205,14 @@ pub fn path_view(
     let red = color(1);
     chart
         .draw_series(DashedLineSeries::new(thin(desired), 8, 5, blue.stroke_width(2)))
-        .map_err(err)?
+        .map_err(|e| failed(path, e))?
         .label("desired")
         .legend(move |(x, y)| {
             DashedPathElement::new(vec![(x, y), (x + 20, y)], 4, 3, blue.stroke_width(2))
         });
     chart
         .draw_series(LineSeries::new(thin(actual), red.stroke_width(2)))
-        .map_err(err)?
+        .map_err(|e| failed(path, e))?
         .label("actual")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
     chart
@@ -218,6 +221,6 @@ pub fn path_view(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
-        .map_err(err)?;
-    root.present().map_err(err)
+        .map_err(|e| failed(path, e))?;
+    root.present().map_err(|e| failed(path, e))
 }
