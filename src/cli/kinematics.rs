@@ -9,26 +9,23 @@
 //! * `td`: `{"tensions": [..], "feasible": b, "residual": r}`; without `--wrench` the
 //!   external wrench is the platform's gravity wrench.
 //!
-//! Bad input is an `Err` with a message (exit code 2); an answer such as "infeasible" or
-//! "not converged" is not.
+//! Bad input is a [`CliError`] naming the flag (exit code 2); an answer such as
+//! "infeasible" or "not converged" is not.
 //!
 //! Every command runs on the model's [`DynRobot`] (through
 //! [`with_dyn_robot!`](cdpr_model::with_dyn_robot), one instantiation per n), so any
 //! cable count a model file can hold works, m = n included.
-//!
-//! Wire into `main.rs` as `Ik(IkArgs)`, `WrenchMatrix(WrenchMatrixArgs)`, `Fk(FkArgs)`,
-//! `Td(TdArgs)` subcommands calling [`run_ik`], [`run_wrench_matrix`], [`run_fk`],
-//! [`run_td`].
 
 use cdpr_kinematics::{
     DynTensionDistribution, ForwardKinematics, KinematicModel, TdMethod, cable_geometry,
 };
-use cdpr_model::{DynRobot, MotionPattern, RobotModel, with_dyn_robot};
+use cdpr_model::{DynRobot, MotionPattern, with_dyn_robot};
 use clap::{Args, ValueEnum};
 use nalgebra::{DVector, Dim, Matrix, SVector, Storage, Vector};
 use serde_json::{Value, json};
 
-use super::{CmdResult, to_json};
+use super::model::load_robot;
+use super::{CliError, CliResult, to_json};
 
 /// The cable model on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -151,19 +148,22 @@ pub struct TdArgs {
     pub model: ModelArg,
 }
 
-/// Parses a comma-separated list of finite numbers; `field` names it in errors.
-pub fn parse_list(text: &str, field: &str) -> Result<Vec<f64>, String> {
+/// Parses a comma-separated list of finite numbers given to `flag` (`--pose`).
+///
+/// # Errors
+/// [`CliError::Argument`] naming `flag` and the value at fault.
+pub fn parse_list(text: &str, flag: &'static str) -> CliResult<Vec<f64>> {
     text.split(',')
         .enumerate()
         .map(|(i, s)| {
             let s = s.trim();
-            let v: f64 = s
-                .parse()
-                .map_err(|_| format!("--{field}: value {} `{s}` is not a number", i + 1))?;
+            let v: f64 = s.parse().map_err(|_| {
+                CliError::argument(flag, format!("value {} `{s}` is not a number", i + 1))
+            })?;
             if v.is_finite() {
                 Ok(v)
             } else {
-                Err(format!("--{field}: value {} `{s}` is not finite", i + 1))
+                Err(CliError::argument(flag, format!("value {} `{s}` is not finite", i + 1)))
             }
         })
         .collect()
@@ -178,37 +178,23 @@ fn pose_layout(pattern: MotionPattern) -> &'static str {
     }
 }
 
-fn parse_vector<const K: usize>(
-    text: &str,
-    field: &str,
-    what: &str,
-) -> Result<SVector<f64, K>, String> {
-    let v = parse_list(text, field)?;
-    if v.len() != K {
-        return Err(format!("--{field}: expected {K} values ({what}), got {}", v.len()));
-    }
-    Ok(SVector::from_column_slice(&v))
-}
-
-/// One value per cable, `count` of them.
-fn parse_cables(text: &str, field: &str, what: &str, count: usize) -> Result<DVector<f64>, String> {
-    let v = parse_list(text, field)?;
+/// `count` values for `flag`, with `what` they are for the message.
+fn parse_count(text: &str, flag: &'static str, what: &str, count: usize) -> CliResult<Vec<f64>> {
+    let v = parse_list(text, flag)?;
     if v.len() != count {
-        return Err(format!("--{field}: expected {count} values ({what}), got {}", v.len()));
+        let reason = format!("expected {count} values ({what}), got {}", v.len());
+        return Err(CliError::argument(flag, reason));
     }
-    Ok(DVector::from_vec(v))
+    Ok(v)
 }
 
 fn parse_pose<const N: usize>(
     robot: &DynRobot<N>,
     text: &str,
-    field: &str,
-) -> Result<SVector<f64, N>, String> {
-    parse_vector::<N>(text, field, pose_layout(robot.motion_pattern()))
-}
-
-fn load(spec: &str) -> Result<RobotModel, String> {
-    cdpr_model::io::load_spec(spec).map_err(|e| e.to_string())
+    flag: &'static str,
+) -> CliResult<SVector<f64, N>> {
+    let v = parse_count(text, flag, pose_layout(robot.motion_pattern()), N)?;
+    Ok(SVector::from_column_slice(&v))
 }
 
 fn matrix_rows<R: Dim, C: Dim, S: Storage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Value {
@@ -223,10 +209,13 @@ fn vector<D: Dim, S: Storage<f64, D>>(v: &Vector<f64, D, S>) -> Value {
 }
 
 /// Runs `cdpr ik`.
-pub fn run_ik(args: &IkArgs) -> CmdResult {
+///
+/// # Errors
+/// The robot cannot be loaded, a malformed `--pose`, a pose the cable model cannot take.
+pub fn run_ik(args: &IkArgs) -> CliResult {
     let model = KinematicModel::from(args.model);
-    let value = with_dyn_robot!(load(&args.robot)?, robot => ik_json(&robot, &args.pose, model))
-        .map_err(|e| e.to_string())??;
+    let value =
+        with_dyn_robot!(load_robot(&args.robot)?, robot => ik_json(&robot, &args.pose, model))??;
     to_json(&value)
 }
 
@@ -234,18 +223,19 @@ fn ik_json<const N: usize>(
     robot: &DynRobot<N>,
     pose: &str,
     model: KinematicModel,
-) -> Result<Value, String> {
-    let x = parse_pose(robot, pose, "pose")?;
-    let g = cable_geometry(robot, model, &x).map_err(|e| e.to_string())?;
+) -> CliResult<Value> {
+    let x = parse_pose(robot, pose, "--pose")?;
+    let g = cable_geometry(robot, model, &x)?;
     Ok(json!({ "lengths": vector(&g.lengths) }))
 }
 
 /// Runs `cdpr wrench-matrix`.
-pub fn run_wrench_matrix(args: &WrenchMatrixArgs) -> CmdResult {
+///
+/// # Errors
+/// As [`run_ik`].
+pub fn run_wrench_matrix(args: &WrenchMatrixArgs) -> CliResult {
     let model = KinematicModel::from(args.model);
-    let value =
-        with_dyn_robot!(load(&args.robot)?, robot => wrench_json(&robot, &args.pose, model))
-            .map_err(|e| e.to_string())??;
+    let value = with_dyn_robot!(load_robot(&args.robot)?, robot => wrench_json(&robot, &args.pose, model))??;
     to_json(&value)
 }
 
@@ -253,17 +243,20 @@ fn wrench_json<const N: usize>(
     robot: &DynRobot<N>,
     pose: &str,
     model: KinematicModel,
-) -> Result<Value, String> {
-    let x = parse_pose(robot, pose, "pose")?;
-    let w = cable_geometry(robot, model, &x).map_err(|e| e.to_string())?.wrench_matrix(robot);
+) -> CliResult<Value> {
+    let x = parse_pose(robot, pose, "--pose")?;
+    let w = cable_geometry(robot, model, &x)?.wrench_matrix(robot);
     Ok(json!({ "W": matrix_rows(&w) }))
 }
 
 /// Runs `cdpr fk`.
-pub fn run_fk(args: &FkArgs) -> CmdResult {
+///
+/// # Errors
+/// The robot cannot be loaded, malformed `--lengths` or `--guess`, lengths the solver
+/// refuses (negative, not finite).
+pub fn run_fk(args: &FkArgs) -> CliResult {
     let model = KinematicModel::from(args.model);
-    let value = with_dyn_robot!(load(&args.robot)?, robot => fk_json(&robot, args, model))
-        .map_err(|e| e.to_string())??;
+    let value = with_dyn_robot!(load_robot(&args.robot)?, robot => fk_json(&robot, args, model))??;
     to_json(&value)
 }
 
@@ -301,13 +294,18 @@ fn fk_json<const N: usize>(
     robot: &DynRobot<N>,
     args: &FkArgs,
     model: KinematicModel,
-) -> Result<Value, String> {
-    let lengths = parse_cables(&args.lengths, "lengths", "one per cable", robot.cable_count())?;
+) -> CliResult<Value> {
+    let lengths = DVector::from_vec(parse_count(
+        &args.lengths,
+        "--lengths",
+        "one per cable",
+        robot.cable_count(),
+    )?);
     let fk = ForwardKinematics::new(model);
     let sol = match &args.guess {
         Some(g) => {
-            let guess = parse_pose(robot, g, "guess")?;
-            fk.solve(robot, &lengths, &guess).map_err(|e| e.to_string())?
+            let guess = parse_pose(robot, g, "--guess")?;
+            fk.solve(robot, &lengths, &guess)?
         }
         None => {
             let mut best: Option<cdpr_kinematics::FkSolution<N>> = None;
@@ -330,8 +328,8 @@ fn fk_json<const N: usize>(
             }
             match (best, first_error) {
                 (Some(sol), _) => sol,
-                (None, Some(e)) => return Err(e.to_string()),
-                (None, None) => return Err("no start pose".into()),
+                (None, Some(e)) => return Err(e.into()),
+                (None, None) => return Err(CliError::argument("--guess", "no start pose")),
             }
         }
     };
@@ -344,50 +342,48 @@ fn fk_json<const N: usize>(
 }
 
 /// Runs `cdpr td`.
-pub fn run_td(args: &TdArgs) -> CmdResult {
-    let value = with_dyn_robot!(load(&args.robot)?, robot => td_json(&robot, args))
-        .map_err(|e| e.to_string())??;
+///
+/// # Errors
+/// The robot cannot be loaded, a malformed `--pose` or `--wrench`, invalid tension limits,
+/// a method that does not support the robot's `(n, m)`.
+pub fn run_td(args: &TdArgs) -> CliResult {
+    let value = with_dyn_robot!(load_robot(&args.robot)?, robot => td_json(&robot, args))??;
     to_json(&value)
 }
 
-fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> Result<Value, String> {
-    let x = parse_pose(robot, &args.pose, "pose")?;
-    for (v, f) in [(args.tension_min, "tension-min"), (args.tension_max, "tension-max")] {
+fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> CliResult<Value> {
+    let x = parse_pose(robot, &args.pose, "--pose")?;
+    for (v, flag) in [(args.tension_min, "--tension-min"), (args.tension_max, "--tension-max")] {
         if !v.is_finite() || v < 0.0 {
-            return Err(format!("--{f}: {v} must be a finite non-negative tension (N)"));
+            let reason = format!("{v} must be a finite non-negative tension (N)");
+            return Err(CliError::argument(flag, reason));
         }
     }
     if args.tension_min > args.tension_max {
-        return Err(format!(
-            "--tension-min {} exceeds --tension-max {}",
-            args.tension_min, args.tension_max
-        ));
+        let reason = format!("{} exceeds --tension-max {}", args.tension_min, args.tension_max);
+        return Err(CliError::argument("--tension-min", reason));
     }
     let w = match &args.wrench {
         None => robot.gravity_wrench(&x),
         Some(text) => {
-            let v = parse_list(text, "wrench")?;
+            let v = parse_list(text, "--wrench")?;
             if v.len() == 6 {
                 robot.project(&SVector::<f64, 6>::from_column_slice(&v))
             } else if v.len() == N {
                 SVector::<f64, N>::from_column_slice(&v)
             } else {
-                return Err(format!(
-                    "--wrench: expected 6 values (fx,fy,fz,mx,my,mz) or {N}, got {}",
-                    v.len()
-                ));
+                let reason =
+                    format!("expected 6 values (fx,fy,fz,mx,my,mz) or {N}, got {}", v.len());
+                return Err(CliError::argument("--wrench", reason));
             }
         }
     };
-    let wm = cable_geometry(robot, args.model.into(), &x)
-        .map_err(|e| e.to_string())?
-        .wrench_matrix(robot);
-    let mut td = DynTensionDistribution::<N>::for_robot(args.method.into(), robot)
-        .map_err(|e| e.to_string())?;
+    let wm = cable_geometry(robot, args.model.into(), &x)?.wrench_matrix(robot);
+    let mut td = DynTensionDistribution::<N>::for_robot(args.method.into(), robot)?;
     let m = robot.cable_count();
     let (lo, hi) =
         (DVector::from_element(m, args.tension_min), DVector::from_element(m, args.tension_max));
-    let r = td.distribute(&w, &wm, &lo, &hi).map_err(|e| e.to_string())?;
+    let r = td.distribute(&w, &wm, &lo, &hi)?;
     Ok(json!({
         "tensions": vector(&r.tensions),
         "feasible": r.feasible,

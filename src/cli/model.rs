@@ -8,7 +8,7 @@ use cdpr_model::io;
 use clap::Subcommand;
 use serde_json::Value;
 
-use super::{CmdResult, to_json};
+use super::{CliResult, to_json};
 
 /// `cdpr model ...`
 #[derive(Debug, Subcommand)]
@@ -34,9 +34,12 @@ pub enum ModelCommand {
     },
 }
 
-/// Loads a `--robot` spec, with the error as a message.
-pub fn load_robot(spec: &str) -> Result<RobotModel, String> {
-    io::load_spec(spec).map_err(|e| e.to_string())
+/// Loads a `--robot` spec (a preset name, a model file, a CASPR directory or pair).
+///
+/// # Errors
+/// The model's error, naming the file and field.
+pub fn load_robot(spec: &str) -> CliResult<RobotModel> {
+    Ok(io::load_spec(spec)?)
 }
 
 /// The JSON of `cdpr model show`: the native schema (`name`, `motion_pattern`, `cables`
@@ -56,7 +59,10 @@ pub fn model_json(model: &RobotModel) -> Value {
 }
 
 /// Runs a `cdpr model` subcommand.
-pub fn run(cmd: &ModelCommand) -> CmdResult {
+///
+/// # Errors
+/// The model could not be loaded or written.
+pub fn run(cmd: &ModelCommand) -> CliResult {
     match cmd {
         ModelCommand::Show { robot } => to_json(&model_json(&load_robot(robot)?)),
         ModelCommand::Validate { path } => {
@@ -72,7 +78,7 @@ pub fn run(cmd: &ModelCommand) -> CmdResult {
         }
         ModelCommand::Convert { input, output } => {
             let m = load_robot(input)?;
-            io::save(&m, Path::new(output)).map_err(|e| e.to_string())?;
+            io::save(&m, Path::new(output))?;
             Ok(format!("wrote {output}"))
         }
     }

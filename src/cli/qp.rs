@@ -5,38 +5,48 @@
 //! Output: `{"x": [..], "status": "optimal|max_iterations|infeasible",
 //! "iterations": k, "active": [indices], "multipliers": [..],
 //! "kkt": {"stationarity": r, "feasibility": r, "complementarity": r}}`.
-//! An infeasible problem is an answer (`Ok`); bad input is an `Err` whose
-//! message names the field at fault (the caller exits with code 2).
+//! An infeasible problem is an answer (`Ok`); bad input is a [`CliError`] naming the
+//! file and the field at fault (the caller exits with code 2).
 
 use std::path::Path;
 
 use cdpr_qp::{BoxQp, EqualityQp, Solution};
 use serde_json::{Value, json};
 
-/// Reads the problem at `input`, solves it, and returns the result as JSON
-/// text, or a message for stderr.
+use super::{CliError, CliResult};
+
+/// A fault in the problem file `input`.
+fn bad(input: &Path, reason: impl Into<String>) -> CliError {
+    CliError::Input { path: input.to_path_buf(), reason: reason.into() }
+}
+
+/// Reads the problem at `input`, solves it, and returns the result as JSON text.
 ///
 /// # Errors
 /// Unreadable file, invalid JSON, missing or mistyped fields, non-square `H`,
 /// mismatched sizes, `lo > hi`, non-finite numbers, asymmetric or not
 /// positive definite `H`, rank-deficient `A`.
-pub fn run(input: &Path) -> Result<String, String> {
-    let text = std::fs::read_to_string(input)
-        .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
+pub fn run(input: &Path) -> CliResult {
+    let text = std::fs::read_to_string(input).map_err(|source| CliError::Io {
+        path: input.to_path_buf(),
+        action: "read",
+        source,
+    })?;
     let v: Value = serde_json::from_str(&text)
-        .map_err(|e| format!("invalid JSON in {}: {e}", input.display()))?;
-    let obj = v.as_object().ok_or("the problem must be a JSON object")?;
+        .map_err(|source| CliError::Json { path: input.to_path_buf(), source })?;
+    let obj = v.as_object().ok_or_else(|| bad(input, "the problem must be a JSON object"))?;
 
-    let h_rows = matrix(obj.get("H"), "H")?.ok_or("missing field `H`")?;
+    let h_rows =
+        matrix(input, obj.get("H"), "H")?.ok_or_else(|| bad(input, "missing field `H`"))?;
     let n = h_rows.len();
     if n == 0 {
-        return Err("`H` is empty".into());
+        return Err(bad(input, "`H` is empty"));
     }
     for (i, row) in h_rows.iter().enumerate() {
         if row.len() != n {
-            return Err(format!(
-                "`H` is not square: row {i} has {} entries, expected {n}",
-                row.len()
+            return Err(bad(
+                input,
+                format!("`H` is not square: row {i} has {} entries, expected {n}", row.len()),
             ));
         }
     }
@@ -46,37 +56,41 @@ pub fn run(input: &Path) -> Result<String, String> {
             h[j * n + i] = x;
         }
     }
-    let d = vector(obj.get("d"), "d", false)?.ok_or("missing field `d`")?;
-    let lo = vector(obj.get("lo"), "lo", true)?.unwrap_or_else(|| vec![f64::NEG_INFINITY; n]);
-    let hi = vector(obj.get("hi"), "hi", true)?.unwrap_or_else(|| vec![f64::INFINITY; n]);
+    let d =
+        vector(input, obj.get("d"), "d", false)?.ok_or_else(|| bad(input, "missing field `d`"))?;
+    let lo =
+        vector(input, obj.get("lo"), "lo", true)?.unwrap_or_else(|| vec![f64::NEG_INFINITY; n]);
+    let hi = vector(input, obj.get("hi"), "hi", true)?.unwrap_or_else(|| vec![f64::INFINITY; n]);
     let lo: Vec<f64> =
         lo.into_iter().map(|x| if x.is_nan() { f64::NEG_INFINITY } else { x }).collect();
     let hi: Vec<f64> = hi.into_iter().map(|x| if x.is_nan() { f64::INFINITY } else { x }).collect();
     for (name, len) in [("d", d.len()), ("lo", lo.len()), ("hi", hi.len())] {
         if len != n {
-            return Err(format!("`{name}` has {len} entries, but `H` is {n} x {n}"));
+            return Err(bad(input, format!("`{name}` has {len} entries, but `H` is {n} x {n}")));
         }
     }
     for i in 0..n {
         if lo[i] > hi[i] {
-            return Err(format!("`lo[{i}]` = {} > `hi[{i}]` = {}", lo[i], hi[i]));
+            return Err(bad(input, format!("`lo[{i}]` = {} > `hi[{i}]` = {}", lo[i], hi[i])));
         }
     }
-    let a_rows = matrix(obj.get("A"), "A")?;
-    let b = vector(obj.get("b"), "b", false)?;
+    let a_rows = matrix(input, obj.get("A"), "A")?;
+    let b = vector(input, obj.get("b"), "b", false)?;
     let (a, b) = match (a_rows, b) {
         (None, None) => (Vec::new(), Vec::new()),
-        (Some(_), None) => return Err("`A` given without `b`".into()),
-        (None, Some(_)) => return Err("`b` given without `A`".into()),
+        (Some(_), None) => return Err(bad(input, "`A` given without `b`")),
+        (None, Some(_)) => return Err(bad(input, "`b` given without `A`")),
         (Some(rows), Some(b)) => {
             if rows.len() != b.len() {
-                return Err(format!("`A` has {} rows but `b` has {} entries", rows.len(), b.len()));
+                let reason = format!("`A` has {} rows but `b` has {} entries", rows.len(), b.len());
+                return Err(bad(input, reason));
             }
             let p = rows.len();
             let mut a = vec![0.0; p * n];
             for (k, row) in rows.iter().enumerate() {
                 if row.len() != n {
-                    return Err(format!("`A` row {k} has {} entries, expected {n}", row.len()));
+                    let reason = format!("`A` row {k} has {} entries, expected {n}", row.len());
+                    return Err(bad(input, reason));
                 }
                 for (j, &x) in row.iter().enumerate() {
                     a[j * p + k] = x;
@@ -86,21 +100,18 @@ pub fn run(input: &Path) -> Result<String, String> {
         }
     };
 
-    cdpr_qp::check_symmetric(&h, n).map_err(|e| e.to_string())?;
+    cdpr_qp::check_symmetric(&h, n)?;
     let mut chol = h.clone();
-    cdpr_qp::cholesky_in_place(&mut chol, n, n).map_err(|e| e.to_string())?;
+    cdpr_qp::cholesky_in_place(&mut chol, n, n)?;
 
     let p = b.len();
     if p == 0 {
         let mut qp = BoxQp::new(n);
-        let sol =
-            qp.solve(&h, &d, &lo, &hi, cdpr_qp::WarmStart::Cold).map_err(|e| e.to_string())?;
+        let sol = qp.solve(&h, &d, &lo, &hi, cdpr_qp::WarmStart::Cold)?;
         Ok(report(sol))
     } else {
         let mut qp = EqualityQp::new(n, p);
-        let sol = qp
-            .solve(&h, &d, &a, &b, &lo, &hi, cdpr_qp::WarmStart::Cold)
-            .map_err(|e| e.to_string())?;
+        let sol = qp.solve(&h, &d, &a, &b, &lo, &hi, cdpr_qp::WarmStart::Cold)?;
         Ok(report(sol))
     }
 }
@@ -125,41 +136,52 @@ fn report(sol: &Solution) -> String {
 
 /// A list of numbers; with `nullable`, `null` entries become NaN (mapped to
 /// the open side's infinity by the caller).
-fn vector(v: Option<&Value>, name: &str, nullable: bool) -> Result<Option<Vec<f64>>, String> {
+fn vector(
+    input: &Path,
+    v: Option<&Value>,
+    name: &str,
+    nullable: bool,
+) -> CliResult<Option<Vec<f64>>> {
     let Some(v) = v else { return Ok(None) };
     if v.is_null() {
         return Ok(None);
     }
-    let arr = v.as_array().ok_or_else(|| format!("`{name}` must be an array of numbers"))?;
+    let arr =
+        v.as_array().ok_or_else(|| bad(input, format!("`{name}` must be an array of numbers")))?;
     arr.iter()
         .enumerate()
         .map(|(i, x)| match x {
             Value::Null if nullable => Ok(f64::NAN),
-            _ => number(x).ok_or_else(|| format!("`{name}[{i}]` = {x} is not a finite number")),
+            _ => number(x)
+                .ok_or_else(|| bad(input, format!("`{name}[{i}]` = {x} is not a finite number"))),
         })
-        .collect::<Result<Vec<_>, _>>()
+        .collect::<CliResult<Vec<_>>>()
         .map(Some)
 }
 
-fn matrix(v: Option<&Value>, name: &str) -> Result<Option<Vec<Vec<f64>>>, String> {
+fn matrix(input: &Path, v: Option<&Value>, name: &str) -> CliResult<Option<Vec<Vec<f64>>>> {
     let Some(v) = v else { return Ok(None) };
     if v.is_null() {
         return Ok(None);
     }
-    let rows = v.as_array().ok_or_else(|| format!("`{name}` must be an array of rows"))?;
+    let rows =
+        v.as_array().ok_or_else(|| bad(input, format!("`{name}` must be an array of rows")))?;
     rows.iter()
         .enumerate()
         .map(|(i, row)| {
-            let r = row.as_array().ok_or_else(|| format!("`{name}` row {i} must be an array"))?;
+            let r = row
+                .as_array()
+                .ok_or_else(|| bad(input, format!("`{name}` row {i} must be an array")))?;
             r.iter()
                 .enumerate()
                 .map(|(j, x)| {
-                    number(x)
-                        .ok_or_else(|| format!("`{name}[{i}][{j}]` = {x} is not a finite number"))
+                    number(x).ok_or_else(|| {
+                        bad(input, format!("`{name}[{i}][{j}]` = {x} is not a finite number"))
+                    })
                 })
                 .collect()
         })
-        .collect::<Result<Vec<_>, _>>()
+        .collect::<CliResult<Vec<_>>>()
         .map(Some)
 }
 
@@ -170,8 +192,10 @@ fn number(x: &Value) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::run;
+    use crate::cli::report;
     use serde_json::Value;
 
+    /// The JSON answer, or the error as the binary prints it (with its causes).
     fn run_str(name: &str, text: &str) -> Result<Value, String> {
         let path =
             std::env::temp_dir().join(format!("cdpr-qp-cli-{}-{name}.json", std::process::id()));
@@ -179,6 +203,7 @@ mod tests {
         let r = run(&path);
         let _ = std::fs::remove_file(&path);
         r.map(|s| serde_json::from_str(&s).expect("output is JSON"))
+            .map_err(|e| report(&e).to_string())
     }
 
     #[test]
@@ -226,6 +251,9 @@ mod tests {
             let e = run_str(&format!("bad{k}"), text).unwrap_err();
             assert!(e.contains(needle), "case {k}: {e:?} should mention {needle:?}");
         }
-        assert!(run(std::path::Path::new("/nonexistent/problem.json")).is_err());
+        let missing = run(std::path::Path::new("/nonexistent/problem.json")).unwrap_err();
+        let text = report(&missing).to_string();
+        assert!(text.starts_with("error: /nonexistent/problem.json: cannot be read"), "{text}");
+        assert!(text.contains("\ncaused by: "), "the system's reason follows: {text}");
     }
 }

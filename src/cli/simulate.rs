@@ -2,10 +2,10 @@
 
 use std::io::IsTerminal;
 
-use cdpr::experiments::{self, ControllerChoice, RunFlags, Scenario};
 use clap::Args;
 
-use super::CmdResult;
+use super::{CliError, CliResult};
+use crate::experiments::{self, ControllerChoice, RunFlags, Scenario};
 
 /// `cdpr simulate --robot R --scenario S [...]`
 #[derive(Debug, Args)]
@@ -27,9 +27,13 @@ pub struct SimulateArgs {
 }
 
 /// Runs `cdpr simulate`.
-pub fn run(args: &SimulateArgs) -> CmdResult {
+///
+/// # Errors
+/// The robot or the scenario cannot be loaded, the robot's size is not one of
+/// [`StandardSizes`](cdpr_model::StandardSizes), a run or its files failed.
+pub fn run(args: &SimulateArgs) -> CliResult {
     let model = super::model::load_robot(&args.robot)?;
-    let scenario = Scenario::from_spec(&args.scenario).map_err(|e| experiments::error_chain(&e))?;
+    let scenario = Scenario::from_spec(&args.scenario)?;
     let controllers = args.controller.kinds();
     let options = args.run.options();
     let outcome = experiments::run_experiments(
@@ -41,7 +45,7 @@ pub fn run(args: &SimulateArgs) -> CmdResult {
     )?;
     if args.json {
         serde_json::to_string_pretty(&serde_json::json!({ "runs": outcome.reports }))
-            .map_err(|e| e.to_string())
+            .map_err(CliError::Output)
     } else {
         let mut text = experiments::report::table(&outcome.reports);
         for line in experiments::report::verdicts(&outcome.reports) {

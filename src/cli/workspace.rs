@@ -22,14 +22,14 @@
 //! default to the model's. `--csv` writes one row per position with the criterion and
 //! the metrics; `--svg` a cross-section through the middle of the grid (coloured by the
 //! capacity margin for `wrench-feasible`). Progress goes to stderr when it is a terminal.
-//! Bad input is an error (exit code 2); an empty workspace is an answer. The map is
+//! Bad input is a [`CliError`] naming the flag (exit code 2); an empty workspace is an
+//! answer. The map is
 //! computed on the model's [`DynRobot`], so any cable count works.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Mutex;
 
-use cdpr::plot::{SectionPlot, write_svg};
 use cdpr_kinematics::workspace::{
     Criteria, DynWorkspaceAnalyzer, InterferenceOptions, Metric, MetricSelection, OrientationSet,
     PoseGrid, PositionGrid, Progress, write_csv,
@@ -37,6 +37,9 @@ use cdpr_kinematics::workspace::{
 use cdpr_model::{DynRobot, MotionPattern, with_dyn_robot};
 use clap::{Args, ValueEnum};
 use nalgebra::Vector3;
+
+use super::{CliError, CliResult};
+use crate::plot::{SectionPlot, write_svg};
 
 /// Which workspace `cdpr workspace` computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -82,61 +85,66 @@ pub struct WorkspaceArgs {
     pub svg: Option<PathBuf>,
 }
 
-fn numbers(field: &str, text: &str, count: usize) -> Result<Vec<f64>, String> {
-    let values = text
-        .split(',')
-        .map(|s| {
-            let s = s.trim();
-            s.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("--{field}: `{s}` is not a finite number"))
-        })
-        .collect::<Result<Vec<f64>, String>>()?;
+/// Comma-separated finite numbers for `flag`, `count` of them (any number for 0).
+fn numbers(flag: &'static str, text: &str, count: usize) -> CliResult<Vec<f64>> {
+    let values =
+        text.split(',')
+            .map(|s| {
+                let s = s.trim();
+                s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                    CliError::argument(flag, format!("`{s}` is not a finite number"))
+                })
+            })
+            .collect::<CliResult<Vec<f64>>>()?;
     if count != 0 && values.len() != count {
-        return Err(format!(
-            "--{field} takes {count} comma-separated values, got {} (`{text}`)",
-            values.len()
-        ));
+        let reason =
+            format!("takes {count} comma-separated values, got {} (`{text}`)", values.len());
+        return Err(CliError::argument(flag, reason));
     }
     Ok(values)
 }
 
-fn counts(text: &str) -> Result<[usize; 3], String> {
+fn counts(text: &str) -> CliResult<[usize; 3]> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != 3 {
-        return Err(format!("--grid takes nx,ny,nz, got `{text}`"));
+        return Err(CliError::argument("--grid", format!("takes nx,ny,nz, got `{text}`")));
     }
     let mut out = [0usize; 3];
     for (k, p) in parts.iter().enumerate() {
-        out[k] = p
-            .parse::<usize>()
-            .ok()
-            .filter(|&n| n > 0)
-            .ok_or_else(|| format!("--grid: `{p}` is not a positive whole number"))?;
+        out[k] = p.parse::<usize>().ok().filter(|&n| n > 0).ok_or_else(|| {
+            CliError::argument("--grid", format!("`{p}` is not a positive whole number"))
+        })?;
     }
     if out.iter().try_fold(1usize, |a, &n| a.checked_mul(n)).is_none_or(|t| t > 1_000_000_000) {
-        return Err(format!("--grid {text}: more than 10^9 points"));
+        return Err(CliError::argument("--grid", format!("{text}: more than 10^9 points")));
     }
     Ok(out)
 }
 
-fn orientation(pattern: MotionPattern, text: Option<&str>) -> Result<Vector3<f64>, String> {
+fn orientation(pattern: MotionPattern, text: Option<&str>) -> CliResult<Vector3<f64>> {
     let Some(text) = text else { return Ok(Vector3::zeros()) };
-    let v = numbers("orientation", text, 0)?;
+    let v = numbers("--orientation", text, 0)?;
     match (pattern, v.len()) {
         (MotionPattern::Planar, 1) => Ok(Vector3::new(0.0, 0.0, v[0])),
         (_, 3) => Ok(Vector3::new(v[0], v[1], v[2])),
-        (MotionPattern::Planar, n) => {
-            Err(format!("--orientation: planar robots take theta (or 0,0,theta), got {n} values"))
-        }
-        (_, n) => Err(format!("--orientation takes alpha,beta,gamma, got {n} values")),
+        (MotionPattern::Planar, n) => Err(CliError::argument(
+            "--orientation",
+            format!("planar robots take theta (or 0,0,theta), got {n} values"),
+        )),
+        (_, n) => Err(CliError::argument(
+            "--orientation",
+            format!("takes alpha,beta,gamma, got {n} values"),
+        )),
     }
 }
 
-/// Runs `cdpr workspace`: the JSON answer, or a message for stderr (exit code 2).
-pub fn run(args: &WorkspaceArgs) -> Result<String, String> {
-    let mut model = cdpr_model::io::load_spec(&args.robot).map_err(|e| e.to_string())?;
+/// Runs `cdpr workspace`: the JSON answer.
+///
+/// # Errors
+/// The robot cannot be loaded, malformed or inconsistent flags, a grid that does not fit
+/// the robot's motion pattern, an output file that cannot be written.
+pub fn run(args: &WorkspaceArgs) -> CliResult {
+    let mut model = super::model::load_robot(&args.robot)?;
     for c in &mut model.cables {
         if let Some(v) = args.tension_min {
             c.tension_min = v;
@@ -146,20 +154,21 @@ pub fn run(args: &WorkspaceArgs) -> Result<String, String> {
         }
     }
     let grid = counts(&args.grid)?;
-    let bounds: [f64; 6] = numbers("bounds", &args.bounds, 6)?
+    let bounds: [f64; 6] = numbers("--bounds", &args.bounds, 6)?
         .try_into()
-        .map_err(|_| "--bounds takes 6 values".to_string())?;
+        .map_err(|_| CliError::argument("--bounds", "takes 6 values"))?;
     let angles = orientation(model.motion_pattern, args.orientation.as_deref())?;
-    let positions = PositionGrid::new(grid, bounds).map_err(|e| format!("--grid/--bounds: {e}"))?;
+    let positions = PositionGrid::new(grid, bounds)
+        .map_err(|source| CliError::ArgumentRejected { flag: "--grid/--bounds", source })?;
     let grid = PoseGrid::new(positions, OrientationSet::single(angles));
-    with_dyn_robot!(model, robot => evaluate(robot, args, &grid)).map_err(|e| e.to_string())?
+    with_dyn_robot!(model, robot => evaluate(robot, args, &grid))?
 }
 
 fn evaluate<const N: usize>(
     robot: DynRobot<N>,
     args: &WorkspaceArgs,
     grid: &PoseGrid,
-) -> Result<String, String> {
+) -> CliResult {
     let outputs = args.csv.is_some() || args.svg.is_some();
     let (criteria, metrics, colour) = match args.criterion {
         CriterionArg::WrenchFeasible => (
@@ -185,8 +194,7 @@ fn evaluate<const N: usize>(
             None,
         ),
     };
-    let analyzer =
-        DynWorkspaceAnalyzer::new(robot, criteria, metrics).map_err(|e| e.to_string())?;
+    let analyzer = DynWorkspaceAnalyzer::new(robot, criteria, metrics)?;
     let terminal = std::io::stderr().is_terminal();
     let last = Mutex::new(0usize);
     let report = |p: Progress| {
@@ -201,9 +209,9 @@ fn evaluate<const N: usize>(
         }
     };
     let progress: Option<&(dyn Fn(Progress) + Sync)> = if terminal { Some(&report) } else { None };
-    let map = analyzer.evaluate_grid(grid, progress).map_err(|e| e.to_string())?;
+    let map = analyzer.evaluate_grid(grid, progress)?;
     if let Some(path) = &args.csv {
-        write_csv(&map, path).map_err(|e| e.to_string())?;
+        write_csv(&map, path)?;
     }
     if let Some(path) = &args.svg {
         let kind = match args.criterion {
@@ -213,8 +221,8 @@ fn evaluate<const N: usize>(
         };
         let subject = format!("{} {kind} workspace", analyzer.robot().model().name);
         let plot = SectionPlot { metric: colour, subject: Some(subject), ..SectionPlot::default() };
-        write_svg(&map, &plot, path).map_err(|e| e.to_string())?;
+        write_svg(&map, &plot, path)?;
     }
     let json = serde_json::json!({ "points": map.points(), "inside": map.inside_count, "volume": map.volume });
-    serde_json::to_string(&json).map_err(|e| e.to_string())
+    serde_json::to_string(&json).map_err(CliError::Output)
 }

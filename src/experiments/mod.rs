@@ -1,7 +1,7 @@
-//! The experiments of the paper's section IV from the command line: the glue of
-//! `examples/hrpcable_pick_place` and `cdpr simulate` around the engine of `cdpr-sim`
-//! (flags, the files it writes: CSV logs, figures, `summary.json`, and the printed table).
-//! The figures are drawn by [`crate::plot::figures`].
+//! The experiments of the paper's section IV from the command line (feature `cli`): the
+//! glue of `examples/hrpcable_pick_place` and `cdpr simulate` around the engine of
+//! `cdpr-sim` (flags, the files it writes: CSV logs, figures, `summary.json`, and the
+//! printed table). The figures are drawn by [`crate::plot::figures`].
 
 pub mod report;
 
@@ -13,7 +13,8 @@ use cdpr_sim::experiments::{ControllerKind, ExperimentSettings, RunReport, run_f
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use crate::plot::figures;
+use crate::cli::{CliError, CliResult};
+use crate::plot::{PlotError, figures};
 
 pub use cdpr_sim::Scenario;
 
@@ -76,12 +77,15 @@ impl RunFlags {
 }
 
 /// Writes the figures of one run (pose and error over time, tensions with limits).
+///
+/// # Errors
+/// A figure that cannot be drawn or written.
 pub fn write_run_figures<const N: usize, const M: usize>(
     dir: &FsPath,
     report: &RunReport,
     summary: &RunSummary<N, M>,
     pattern: MotionPattern,
-) -> Result<Vec<PathBuf>, String> {
+) -> Result<Vec<PathBuf>, PlotError> {
     use figures::Panel;
     let recs = &summary.records;
     let time: Vec<f64> = recs.iter().map(|r| r.time).collect();
@@ -153,8 +157,7 @@ pub fn write_run_figures<const N: usize, const M: usize>(
         ),
         &time,
         &panels,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let tensions: Vec<Vec<f64>> = (0..M).map(|i| col(&|r| r.measured_tensions[i])).collect();
     let commanded: Vec<Vec<f64>> = (0..M).map(|i| col(&|r| r.commanded_tensions[i])).collect();
     let named = |data: &[Vec<f64>]| -> Vec<String> {
@@ -195,21 +198,8 @@ pub fn write_run_figures<const N: usize, const M: usize>(
                 min_span: 20.0,
             },
         ],
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     Ok(vec![pose_path, tension_path])
-}
-
-/// An error and its sources, each once: `outer: cause: root cause`.
-pub fn error_chain(error: &dyn std::error::Error) -> String {
-    let mut text = error.to_string();
-    let mut source = error.source();
-    while let Some(e) = source {
-        text.push_str(": ");
-        text.push_str(&e.to_string());
-        source = e.source();
-    }
-    text
 }
 
 /// What [`run_experiments`] produced.
@@ -233,15 +223,26 @@ pub struct SummaryFile<'a> {
 /// Runs every scenario with every controller on `model`, writing the CSV logs, the
 /// figures and `summary.json` to `options.out_dir` (required). Progress goes to stderr
 /// when `progress` is set (the caller checks that stderr is a terminal).
+///
+/// # Errors
+/// No output directory, or one that cannot be created; a robot size that is not one of
+/// [`StandardSizes`]; a run that fails; a file that cannot be written.
 pub fn run_experiments(
     model: &RobotModel,
     scenarios: &[Scenario],
     controllers: &[ControllerKind],
     options: &ExperimentSettings,
     progress: bool,
-) -> Result<Outcome, String> {
-    let dir = options.out_dir.clone().ok_or("an output directory is required")?;
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+) -> CliResult<Outcome> {
+    let dir = options
+        .out_dir
+        .clone()
+        .ok_or_else(|| CliError::argument("--out", "an output directory is required"))?;
+    std::fs::create_dir_all(&dir).map_err(|source| CliError::Io {
+        path: dir.clone(),
+        action: "created",
+        source,
+    })?;
     let total = scenarios.len() * controllers.len();
     let mut reports = Vec::new();
     let mut figures_written = Vec::new();
@@ -259,8 +260,7 @@ pub fn run_experiments(
             }
             let pattern = model.motion_pattern;
             let run = RunAndPlot { scenario, controller, options, dir: &dir, pattern };
-            let (report, figs, trace) =
-                StandardSizes::dispatch(model.clone(), run).map_err(|e| e.to_string())??;
+            let (report, figs, trace) = StandardSizes::dispatch(model.clone(), run)??;
             reports.push(report);
             figures_written.extend(figs);
             path_traces.push((controller, trace));
@@ -274,8 +274,12 @@ pub fn run_experiments(
     }
     let summary_path = dir.join("summary.json");
     let text =
-        serde_json::to_string_pretty(&SummaryFile { runs: &reports }).map_err(|e| e.to_string())?;
-    std::fs::write(&summary_path, text).map_err(|e| format!("{}: {e}", summary_path.display()))?;
+        serde_json::to_string_pretty(&SummaryFile { runs: &reports }).map_err(CliError::Output)?;
+    std::fs::write(&summary_path, text).map_err(|source| CliError::Io {
+        path: summary_path.clone(),
+        action: "written",
+        source,
+    })?;
     Ok(Outcome { reports, summary_path, figures: figures_written })
 }
 
@@ -293,7 +297,7 @@ struct RunAndPlot<'a> {
 }
 
 impl FixedSizeVisitor for RunAndPlot<'_> {
-    type Output = Result<(RunReport, Vec<PathBuf>, PathTrace), String>;
+    type Output = CliResult<(RunReport, Vec<PathBuf>, PathTrace)>;
 
     fn task(&self) -> &str {
         "the simulation"
@@ -311,9 +315,8 @@ fn run_and_plot<const N: usize, const M: usize>(
     options: &ExperimentSettings,
     dir: &FsPath,
     pattern: MotionPattern,
-) -> Result<(RunReport, Vec<PathBuf>, PathTrace), String> {
-    let (report, summary) = run_fixed::<N, M>(robot.model(), scenario, controller, options)
-        .map_err(|e| error_chain(&e))?;
+) -> CliResult<(RunReport, Vec<PathBuf>, PathTrace)> {
+    let (report, summary) = run_fixed::<N, M>(robot.model(), scenario, controller, options)?;
     let figs = write_run_figures(dir, &report, &summary, pattern)?;
     let (ix, iz) = match pattern {
         MotionPattern::Planar => (0, 1),
@@ -330,7 +333,7 @@ fn write_path_figure(
     scenario: &Scenario,
     traces: &[(ControllerKind, PathTrace)],
     dir: &FsPath,
-) -> Result<Option<PathBuf>, String> {
+) -> Result<Option<PathBuf>, PlotError> {
     let Some((_, (desired, actual))) = traces.iter().find(|(c, _)| *c == ControllerKind::Mpc)
     else {
         return Ok(None);
@@ -352,8 +355,7 @@ fn write_path_figure(
         desired,
         actual,
         &feasible,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     Ok(Some(path))
 }
 

@@ -65,11 +65,13 @@ pub enum WorkspaceError {
         /// The entries given.
         got: usize,
     },
-    /// The robot model was rejected.
-    #[error("robot model: {0}")]
+    /// The robot model was rejected. Its message is this error's (`transparent`), so that
+    /// a reporter walking the source chain does not print it twice.
+    #[error(transparent)]
     Model(#[from] ModelError),
-    /// The feasibility solver rejected its input (a bug if it ever happens with a valid model).
-    #[error("feasibility solver: {0}")]
+    /// The feasibility solver rejected its input (a bug if it ever happens with a valid
+    /// model); its message is this error's.
+    #[error(transparent)]
     Solver(#[from] QpError),
     /// Writing an output file failed.
     #[error("{path}: {message}")]

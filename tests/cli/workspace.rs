@@ -5,24 +5,13 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use cdpr_model::{Cable, CableProperties, MotionPattern, Platform, Robot, RobotModel, Winch};
-use clap::Parser;
 use nalgebra::{DMatrix, Matrix3, SVector, Vector3};
 use serde_json::Value;
 
-#[path = "../src/cli/workspace.rs"]
-#[allow(dead_code)]
-mod workspace;
-
-#[derive(Parser)]
-struct Cli {
-    #[command(flatten)]
-    args: workspace::WorkspaceArgs,
-}
-
+/// `cdpr workspace ARGV` in this process: Ok(stdout JSON) or Err(the printed error).
 fn run(argv: &[&str]) -> Result<Value, String> {
-    let cli = Cli::try_parse_from(std::iter::once("workspace").chain(argv.iter().copied()))
-        .map_err(|e| e.to_string())?;
-    let out = workspace::run(&cli.args)?;
+    let args: Vec<&str> = std::iter::once("workspace").chain(argv.iter().copied()).collect();
+    let out = crate::run_cdpr(&args)?;
     serde_json::from_str(&out).map_err(|e| format!("not JSON: {out}: {e}"))
 }
 

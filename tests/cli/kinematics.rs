@@ -2,59 +2,20 @@
 //! values equal to the library's, negative values in lists, infeasible answers as JSON,
 //! bad input as an error naming the argument.
 //!
-//! The command functions are tested through their clap `Args` directly (the module is
-//! included from `src/cli/kinematics.rs`); the binary is tested too once `main.rs`
-//! dispatches the commands (exit code 0 with JSON on stdout, 2 with a message on stderr).
+//! The commands run in this process through `cdpr::cli` (parsed as the binary parses
+//! them); the binary is tested too (exit code 0 with JSON on stdout, 2 with the error and
+//! its causes on stderr).
 
 use std::process::{Command, Output};
 
 use cdpr_kinematics::{KinematicModel, cable_lengths, wrench_matrix};
 use cdpr_model::{Robot, presets};
-use clap::{Parser, Subcommand};
 use nalgebra::SVector;
 use serde_json::Value;
 
-/// As in `src/cli/mod.rs` (the included module refers to them as `super::`).
-type CmdResult = Result<String, String>;
-
-/// As in `src/cli/mod.rs`.
-fn to_json(value: &serde_json::Value) -> CmdResult {
-    serde_json::to_string_pretty(value).map_err(|e| e.to_string())
-}
-
-#[allow(dead_code, unreachable_pub)]
-#[path = "../src/cli/kinematics.rs"]
-mod kinematics;
-
-use kinematics::{
-    FkArgs, IkArgs, TdArgs, WrenchMatrixArgs, run_fk, run_ik, run_td, run_wrench_matrix,
-};
-
-/// A stand-in for `main.rs`'s parser with the four subcommands.
-#[derive(Debug, Parser)]
-struct TestCli {
-    #[command(subcommand)]
-    command: TestCommand,
-}
-
-#[derive(Debug, Subcommand)]
-enum TestCommand {
-    Ik(IkArgs),
-    WrenchMatrix(WrenchMatrixArgs),
-    Fk(FkArgs),
-    Td(TdArgs),
-}
-
-/// Parses and runs like `cdpr` would: Ok(stdout JSON) or Err(message).
+/// Parses and runs like `cdpr` would: Ok(stdout JSON) or Err(the printed error).
 fn run(args: &[&str]) -> Result<Value, String> {
-    let cli = TestCli::try_parse_from(std::iter::once("cdpr").chain(args.iter().copied()))
-        .map_err(|e| e.to_string())?;
-    let text = match &cli.command {
-        TestCommand::Ik(a) => run_ik(a),
-        TestCommand::WrenchMatrix(a) => run_wrench_matrix(a),
-        TestCommand::Fk(a) => run_fk(a),
-        TestCommand::Td(a) => run_td(a),
-    }?;
+    let text = crate::run_cdpr(args)?;
     Ok(serde_json::from_str(&text).expect("stdout is JSON"))
 }
 

@@ -1,0 +1,122 @@
+//! The command line's error: what went wrong, naming the flag, field or file at fault.
+
+use std::error::Error;
+use std::fmt;
+use std::path::PathBuf;
+
+use cdpr_kinematics::KinematicsError;
+use cdpr_kinematics::workspace::WorkspaceError;
+use cdpr_model::ModelError;
+use cdpr_qp::QpError;
+use cdpr_sim::SimError;
+use cdpr_sim::scenario::ScenarioError;
+
+use crate::plot::PlotError;
+
+/// Why a command failed; `main` prints it with [`report`] and exits with code 2.
+///
+/// A variant that wraps another error either shows it as its own message
+/// (`#[error(transparent)]`) or gives context and leaves the wrapped error to the
+/// source chain, never both: [`report`] prints every source once.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CliError {
+    /// A command-line value is malformed, out of range or inconsistent with another.
+    #[error("{flag}: {reason}")]
+    Argument {
+        /// The flag at fault, with its dashes (`--pose`).
+        flag: &'static str,
+        /// What is wrong with its value.
+        reason: String,
+    },
+    /// A command-line value that a crate refused (the source says why).
+    #[error("{flag}: invalid value")]
+    ArgumentRejected {
+        /// The flag (or flags) at fault, with their dashes.
+        flag: &'static str,
+        /// The crate's error.
+        #[source]
+        source: WorkspaceError,
+    },
+    /// An input file's content is not what the command expects (`cdpr qp`).
+    #[error("{}: {reason}", .path.display())]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// What is missing or wrong, naming the field.
+        reason: String,
+    },
+    /// An input file is not valid JSON.
+    #[error("invalid JSON in {}", .path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message, with the line.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A file or folder could not be read, written or created.
+    #[error("{}: cannot be {action}", .path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// `read`, `written` or `created`.
+        action: &'static str,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The JSON answer could not be serialised.
+    #[error("the JSON output could not be written")]
+    Output(#[source] serde_json::Error),
+    /// A robot model could not be loaded, validated, written or sized.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// Kinematics or tension distribution refused its input.
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+    /// The workspace analysis refused its input.
+    #[error(transparent)]
+    Workspace(#[from] WorkspaceError),
+    /// The QP solver refused its problem.
+    #[error(transparent)]
+    Qp(#[from] QpError),
+    /// A scenario could not be read or does not fit the robot.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A simulation could not be set up or run.
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+    /// A figure could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+impl CliError {
+    /// A bad value of `flag`.
+    pub fn argument(flag: &'static str, reason: impl Into<String>) -> Self {
+        CliError::Argument { flag, reason: reason.into() }
+    }
+}
+
+/// The lines the command line prints for an error: `error: <error>`, then
+/// `caused by: <source>` for each source in the chain, once each.
+pub fn report(error: &dyn Error) -> Report<'_> {
+    Report(error)
+}
+
+/// An error and its source chain, formatted by [`report`].
+#[derive(Debug, Clone, Copy)]
+pub struct Report<'a>(&'a dyn Error);
+
+impl fmt::Display for Report<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "error: {}", self.0)?;
+        let mut source = self.0.source();
+        while let Some(cause) = source {
+            write!(f, "\ncaused by: {cause}")?;
+            source = cause.source();
+        }
+        Ok(())
+    }
+}
