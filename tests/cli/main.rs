@@ -1,10 +1,11 @@
 //! The facade's integration tests, in one binary (one link instead of one per file): the
 //! `cdpr` commands in this process (through `cdpr::cli`, as the binary parses and runs
 //! them) and through the binary (`CARGO_BIN_EXE_cdpr`: exit codes, stdout and stderr), the
-//! SVG figures.
+//! SVG figures, and the example `own_robot_size`.
 
 mod kinematics;
 mod model;
+mod own_robot_size;
 mod plot;
 mod simulate;
 mod workspace;
