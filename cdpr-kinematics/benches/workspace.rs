@@ -5,7 +5,7 @@
 //! ```text
 //! cargo bench -p cdpr-kinematics --bench workspace
 //! ```
-//! The 10^6-pose figure is printed by `cargo run --release -p cdpr-kinematics --example workspace_map`.
+//! The 10^6-pose figure is printed by `cargo run --release --example workspace_map` (an example of the `cdpr` facade).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
