@@ -3,6 +3,7 @@
 //! every tension distribution method, the workspace criteria and metrics), on random
 //! poses of HRPCable and on random robots of random sizes; and a 32-cable robot through
 //! everything, checked against formulas written here.
+#![cfg(feature = "std")]
 
 use cdpr_kinematics::workspace::{
     Criteria, DynWorkspaceAnalyzer, InterferenceSettings, MetricSelection, OrientationSet,
