@@ -2,8 +2,8 @@
 //! aspect, the colour bar, and the planar robot's only plane.
 
 use cdpr::kinematics::workspace::{
-    Criteria, InterferenceSettings, Metric, MetricSelection, OrientationSet, PoseGrid, PositionGrid,
-    WorkspaceAnalyzer, WorkspaceMap,
+    Criteria, InterferenceSettings, Metric, MetricSelection, OrientationSet, PoseGrid,
+    PositionGrid, WorkspaceAnalyzer, WorkspaceMap,
 };
 use cdpr::model::{Robot, presets};
 use cdpr::plot::{Plane, PlotError, SectionPlot, section_svg, write_svg};
