@@ -355,6 +355,8 @@ pub struct Runner<const N: usize, const M: usize> {
     last_motor_commands: SVector<f64, M>,
     following_error_limit: f64,
     drives_disabled: bool,
+    /// When the measured tensions left the stop's band, during a controlled stop.
+    tension_excursion_since: Option<f64>,
 }
 
 impl<const N: usize, const M: usize> core::fmt::Debug for Runner<N, M> {
@@ -431,6 +433,7 @@ impl<const N: usize, const M: usize> Runner<N, M> {
             last_motor_commands: SVector::zeros(),
             following_error_limit,
             drives_disabled: false,
+            tension_excursion_since: None,
             robot,
             settings,
         })
@@ -514,6 +517,7 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         self.tension.reset();
         self.stop.clear();
         self.drives_disabled = false;
+        self.tension_excursion_since = None;
         self.predicted_twist = SVector::zeros();
     }
 
@@ -695,6 +699,7 @@ impl<const N: usize, const M: usize> Runner<N, M> {
         reading: &TensionReading<M>,
     ) -> SVector<f64, M> {
         if !self.stop.is_active() {
+            self.tension_excursion_since = None;
             let mode = self
                 .supervisor
                 .trip()
@@ -749,13 +754,23 @@ impl<const N: usize, const M: usize> Runner<N, M> {
                         self.supervisor.escalate(t, TripReason::FollowingError { error });
                     }
                 }
+                // A tension outside the band escalates only once the stop's loop has had
+                // its settling time to bring it back: the excursion that caused the trip
+                // (a slack cable) is the stop's to correct, not a reason to brake at once.
                 let (lo, hi) = (self.robot.tension_min(), self.robot.tension_max());
-                if let Some(cable) = (0..M).find(|&i| {
+                match (0..M).find(|&i| {
                     let v = reading.tensions[i];
                     v < 0.5 * lo[i] || v > 1.25 * hi[i]
                 }) {
-                    let tension = reading.tensions[cable];
-                    self.supervisor.escalate(t, TripReason::TensionOutOfRange { cable, tension });
+                    Some(cable) => {
+                        let since = *self.tension_excursion_since.get_or_insert(t);
+                        if t - since > settle {
+                            let tension = reading.tensions[cable];
+                            self.supervisor
+                                .escalate(t, TripReason::TensionOutOfRange { cable, tension });
+                        }
+                    }
+                    None => self.tension_excursion_since = None,
                 }
                 match self.stop.controlled_tensions(&self.robot, t, &estimate.pose, &estimate.twist)
                 {

@@ -1,5 +1,5 @@
-//! Forward kinematics from measured cable lengths or motor angles (paper ref. \[35\], DESIGN
-//! section 6), and twist estimation from cable velocities.
+//! Forward kinematics from measured cable lengths or motor angles (paper ref. \[35\],
+//! [docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/kinematics-and-qp.md#forward-kinematics)), and twist estimation from cable velocities.
 //!
 //! [`ForwardKinematics::solve`] runs Gauss-Newton on the length residual
 //! `r(x) = l_meas - l(x)` with the Jacobian `J = -W^T T(psi)`: each step solves
@@ -15,7 +15,7 @@
 //! residual tells how consistent the lengths were).
 //!
 //! [`WinchCalibration`] maps motor angles to lengths with the winch model
-//! `l = l_ref - (r_d / N_g) (q - q_ref)` (DESIGN section 2).
+//! `l = l_ref - (r_d / N_g) (q - q_ref)` ([the winch convention](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md#winch)).
 
 use cdpr_model::pattern::MotionPattern;
 use cdpr_model::pose::wrap_angle;
@@ -28,8 +28,16 @@ use crate::error::{KinematicsError, Result, check_finite, check_len};
 use crate::ik::{GenericCableGeometry, KinematicModel, cable_geometry};
 use crate::linalg::{Qr, frobenius_norm, norm, norm_squared, product_to};
 
-/// Stopping rules and damping of [`ForwardKinematics`].
+/// Stopping rules and damping of [`ForwardKinematics`]. Build with
+/// [`FkSettings::default`] and the builder methods.
+///
+/// ```
+/// use cdpr_kinematics::FkSettings;
+/// let s = FkSettings::default().max_iterations(20).step_tolerance(1e-9);
+/// assert_eq!((s.max_iterations, s.residual_tolerance), (20, 1e-9));
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct FkSettings {
     /// Maximum number of accepted or rejected steps (default 50).
     pub max_iterations: usize,
@@ -54,6 +62,34 @@ impl Default for FkSettings {
             initial_damping: 1e-3,
             max_damping: 1e10,
         }
+    }
+}
+
+impl FkSettings {
+    /// Sets [`FkSettings::max_iterations`].
+    pub fn max_iterations(mut self, iterations: usize) -> Self {
+        self.max_iterations = iterations;
+        self
+    }
+    /// Sets [`FkSettings::residual_tolerance`] (m).
+    pub fn residual_tolerance(mut self, tolerance: f64) -> Self {
+        self.residual_tolerance = tolerance;
+        self
+    }
+    /// Sets [`FkSettings::step_tolerance`].
+    pub fn step_tolerance(mut self, tolerance: f64) -> Self {
+        self.step_tolerance = tolerance;
+        self
+    }
+    /// Sets [`FkSettings::initial_damping`].
+    pub fn initial_damping(mut self, damping: f64) -> Self {
+        self.initial_damping = damping;
+        self
+    }
+    /// Sets [`FkSettings::max_damping`].
+    pub fn max_damping(mut self, damping: f64) -> Self {
+        self.max_damping = damping;
+        self
     }
 }
 
@@ -320,7 +356,7 @@ fn wrap_pose<const N: usize>(pattern: MotionPattern, x: &mut SVector<f64, N>) {
 /// The twist `t` that best explains the cable velocities `ldot` at pose `x`:
 /// the least-squares solution of `-W^T t = ldot` (QR).
 ///
-/// Fails with [`KinematicsError::InvalidParameter`] when W is rank deficient (a singular
+/// Fails with [`KinematicsError::RankDeficient`] when W is rank deficient (a singular
 /// pose, where the twist is not observable from the cables).
 pub fn estimate_twist<const N: usize, M: Dim>(
     robot: &GenericRobot<N, M>,
@@ -337,11 +373,7 @@ where
     let a: OMatrix<f64, M, Const<N>> = -w.transpose();
     let qr = Qr::<M, Const<N>>::new(a);
     if !qr.is_full_rank(RANK_TOLERANCE) {
-        return Err(KinematicsError::InvalidParameter {
-            field: "pose",
-            value: f64::NAN,
-            reason: "the wrench matrix is rank deficient here; the twist is not observable",
-        });
+        return Err(KinematicsError::RankDeficient { matrix: "W" });
     }
     Ok(qr.solve_least_squares(cable_velocities))
 }

@@ -28,7 +28,7 @@
 //!   of the internal force along the null space of W ([`null_space_step`]);
 //! * `workspace` (feature `std`): workspace analysis.
 //!
-//! Conventions are those of DESIGN section 2: SI units, `R = Rx Ry Rz`, `u_i` from the
+//! Conventions are those of [docs/conventions.md](https://github.com/cdpr-rs/cdpr/blob/main/docs/conventions.md): SI units, `R = Rx Ry Rz`, `u_i` from the
 //! platform towards the base, `f = W tau`, static equilibrium `W tau + w = 0` with `w` the
 //! external wrench (gravity included).
 //!
@@ -83,9 +83,17 @@
 //! # }
 //! ```
 //!
-//! Features: `std` (default) adds the workspace analysis (parry3d-f64, rayon, plotters).
-//! Without it the crate builds for `no_std` targets with `alloc` (allocation happens only
-//! when paths and tension solvers are constructed).
+//! # Features
+//!
+//! * `std` (default): the workspace analysis ([`workspace`]: interference checks with
+//!   parry3d-f64, CSV output).
+//! * `parallel` (default; implies `std`): workspace grids on rayon's thread pool; without
+//!   it they are evaluated one pose after the other, with the same answers.
+//!
+//! With `default-features = false` the crate builds for `no_std` targets with `alloc`
+//! (allocation happens only when paths and tension solvers are constructed). The crate
+//! draws nothing: the SVG cross-sections of workspace maps are in the `cdpr` facade
+//! (`cdpr::plot`).
 #![no_std]
 #![forbid(unsafe_code)]
 
@@ -130,6 +138,6 @@ pub use tension::{
     GenericTensionDistribution, TdMethod, TdResult, TdSettings, TdStatus, TensionDistribution,
 };
 pub use trajectory::{
-    FixedStepSamples, Path, PathBuilder, PointToPoint, Reference, TrajectorySample,
+    FixedStepSamples, PointToPoint, Reference, TrajectorySample, WaypointPath, WaypointPathBuilder,
     fixed_step_samples, reference_window,
 };

@@ -11,6 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::error::{ErrorKind, ModelError, Result};
 use crate::pattern::MotionPattern;
 use crate::pose::check_rotation;
+use crate::shape::{Shape, ShapeProblem};
 
 /// Standard gravity of the base frame (z up), m/s^2.
 pub const STANDARD_GRAVITY: f64 = 9.81;
@@ -71,7 +72,7 @@ impl Winch {
 }
 
 impl Default for Winch {
-    /// HRPCable's winch (DESIGN section 7): `N_g = 25`, `r_d = 0.075 m`, 6000 rpm.
+    /// HRPCable's winch ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md#winch-and-cable)): `N_g = 25`, `r_d = 0.075 m`, 6000 rpm.
     fn default() -> Self {
         Winch {
             drum_radius: 0.075,
@@ -96,7 +97,7 @@ pub struct CableProperties {
 }
 
 impl Default for CableProperties {
-    /// A 6 mm steel rope: `E = 1.1e11 Pa` on its nominal area (DESIGN section 7), damping
+    /// A 6 mm steel rope: `E = 1.1e11 Pa` on its nominal area ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md#winch-and-cable)), damping
     /// `2e-3 s` times the stiffness, 0.14 kg/m (typical of 6 mm steel wire rope).
     fn default() -> Self {
         let diameter = 0.006;
@@ -110,23 +111,6 @@ impl Default for CableProperties {
     }
 }
 
-/// The geometric shape of the platform, in the platform frame, for interference checks.
-#[derive(Debug, Clone, PartialEq)]
-pub enum PlatformShape {
-    /// A box centred at `center` with the given half extents, axes aligned with the frame.
-    Box {
-        /// Centre of the box in the platform frame (m).
-        center: Vector3<f64>,
-        /// Half extents along x, y, z (m).
-        half_extents: Vector3<f64>,
-    },
-    /// The convex hull of these points (platform frame, m).
-    ConvexHull {
-        /// Hull points (platform frame, m).
-        points: Vec<Vector3<f64>>,
-    },
-}
-
 /// The moving platform's inertia, in the platform frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Platform {
@@ -136,13 +120,93 @@ pub struct Platform {
     pub com: Vector3<f64>,
     /// Inertia tensor about the centre of mass, in the platform frame (kg m^2).
     pub inertia: Matrix3<f64>,
-    /// Optional shape for interference checks.
-    pub shape: Option<PlatformShape>,
+    /// Optional shape for interference checks, in the platform frame.
+    pub shape: Option<Shape>,
+}
+
+/// A number of a [`RobotModel`] that its file did not give and that was filled in with a
+/// default (an importer's [`Winch::default`], [`CableProperties::default`], a default
+/// maximum tension), recorded in [`RobotModel::defaulted`] so that tools can say so
+/// instead of silently using, say, HRPCable's winch for another robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[non_exhaustive]
+pub enum DefaultedField {
+    /// [`Winch::drum_radius`].
+    DrumRadius,
+    /// [`Winch::gear_ratio`].
+    GearRatio,
+    /// [`Winch::motor_speed_limit`].
+    MotorSpeedLimit,
+    /// [`CableProperties::axial_stiffness`] (or the modulus it is computed from).
+    AxialStiffness,
+    /// [`CableProperties::damping`] (or the damping ratio it is computed from).
+    Damping,
+    /// [`CableProperties::mass_per_metre`].
+    MassPerMetre,
+    /// [`CableProperties::diameter`].
+    CableDiameter,
+    /// The maximum tension of the cables ([`Cable::tension_max`]).
+    TensionMax,
+}
+
+impl DefaultedField {
+    /// The winch's fields, all defaulted when a file has no winch.
+    pub const WINCH: [DefaultedField; 3] =
+        [DefaultedField::DrumRadius, DefaultedField::GearRatio, DefaultedField::MotorSpeedLimit];
+
+    /// The cable material's fields, all defaulted when a file has none.
+    pub const CABLE_PROPERTIES: [DefaultedField; 4] = [
+        DefaultedField::AxialStiffness,
+        DefaultedField::Damping,
+        DefaultedField::MassPerMetre,
+        DefaultedField::CableDiameter,
+    ];
+
+    /// The field's name in the native format: `winch.drum_radius`,
+    /// `cable_properties.damping`, `cables.tension_max`, ...
+    pub const fn name(self) -> &'static str {
+        match self {
+            DefaultedField::DrumRadius => "winch.drum_radius",
+            DefaultedField::GearRatio => "winch.gear_ratio",
+            DefaultedField::MotorSpeedLimit => "winch.motor_speed_limit",
+            DefaultedField::AxialStiffness => "cable_properties.axial_stiffness",
+            DefaultedField::Damping => "cable_properties.damping",
+            DefaultedField::MassPerMetre => "cable_properties.mass_per_metre",
+            DefaultedField::CableDiameter => "cable_properties.diameter",
+            DefaultedField::TensionMax => "cables.tension_max",
+        }
+    }
+
+    /// The value `model` holds for the field (SI units; the first cable's for
+    /// [`DefaultedField::TensionMax`], `NaN` for a model without cables).
+    pub fn value(self, model: &RobotModel) -> f64 {
+        let (w, c) = (&model.winch, &model.cable_properties);
+        match self {
+            DefaultedField::DrumRadius => w.drum_radius,
+            DefaultedField::GearRatio => w.gear_ratio,
+            DefaultedField::MotorSpeedLimit => w.motor_speed_limit,
+            DefaultedField::AxialStiffness => c.axial_stiffness,
+            DefaultedField::Damping => c.damping,
+            DefaultedField::MassPerMetre => c.mass_per_metre,
+            DefaultedField::CableDiameter => c.diameter,
+            DefaultedField::TensionMax => model.cables.first().map_or(f64::NAN, |c| c.tension_max),
+        }
+    }
+}
+
+impl core::fmt::Display for DefaultedField {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// A complete robot definition. Validate it with [`RobotModel::validate`] (every
 /// constructor of [`Robot`](crate::Robot) does).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// `==` compares the robot, not where its numbers came from: [`RobotModel::defaulted`]
+/// is left out, so that a model and its native copy (which writes every number
+/// explicitly) are equal.
+#[derive(Debug, Clone)]
 pub struct RobotModel {
     /// Human-readable name.
     pub name: String,
@@ -158,6 +222,34 @@ pub struct RobotModel {
     pub platform: Platform,
     /// Gravity in the base frame (m/s^2), `(0, 0, -9.81)` by default.
     pub gravity: Vector3<f64>,
+    /// The fields that the file this model was read from did not give and that were
+    /// filled in with defaults, in [`DefaultedField`] order; empty for models built in
+    /// code and for files that give everything. Not written to files (the native writer
+    /// writes every number), not validated, not compared by `==`.
+    pub defaulted: Vec<DefaultedField>,
+}
+
+impl PartialEq for RobotModel {
+    fn eq(&self, other: &Self) -> bool {
+        // Destructured, so that a new field must be considered here.
+        let RobotModel {
+            name,
+            motion_pattern,
+            cables,
+            winch,
+            cable_properties,
+            platform,
+            gravity,
+            defaulted: _,
+        } = self;
+        *name == other.name
+            && *motion_pattern == other.motion_pattern
+            && *cables == other.cables
+            && *winch == other.winch
+            && *cable_properties == other.cable_properties
+            && *platform == other.platform
+            && *gravity == other.gravity
+    }
 }
 
 impl RobotModel {
@@ -176,12 +268,21 @@ impl RobotModel {
         self.cable_count() as isize - self.dof() as isize
     }
 
-    /// Sets the same tension limits on every cable.
+    /// Sets the same tension limits on every cable (the maximum is then no longer a
+    /// default, if it was one).
     pub fn set_tension_limits(&mut self, tension_min: f64, tension_max: f64) {
         for c in &mut self.cables {
             c.tension_min = tension_min;
             c.tension_max = tension_max;
         }
+        self.defaulted.retain(|&f| f != DefaultedField::TensionMax);
+    }
+
+    /// Records that `fields` were filled in with defaults (kept sorted, without repeats).
+    pub fn mark_defaulted(&mut self, fields: impl IntoIterator<Item = DefaultedField>) {
+        self.defaulted.extend(fields);
+        self.defaulted.sort_unstable();
+        self.defaulted.dedup();
     }
 
     /// Checks everything the math relies on. The error names the cable, field and value.
@@ -275,31 +376,35 @@ impl RobotModel {
             return Err(ModelError::new(ErrorKind::NonFinite).with_field("platform.inertia"));
         }
         check_inertia(&p.inertia, self.motion_pattern)?;
-        match &p.shape {
-            Some(PlatformShape::Box { center, half_extents }) => {
-                finite3(center, "platform.shape.center")?;
-                finite3(half_extents, "platform.shape.half_extents")?;
-                if half_extents.iter().any(|&h| h <= 0.0) {
-                    return Err(ModelError::new(ErrorKind::InvalidShape)
-                        .with_field("platform.shape.half_extents")
-                        .with_value(half_extents.min()));
-                }
-            }
-            Some(PlatformShape::ConvexHull { points }) => {
-                for pt in points {
-                    finite3(pt, "platform.shape.points")?;
-                }
-                if points.len() < 4 {
-                    return Err(ModelError::new(ErrorKind::InvalidShape)
-                        .with_field("platform.shape.points")
-                        .with_value(points.len() as f64)
-                        .with_detail("a convex hull needs at least 4 points"));
-                }
-            }
-            None => {}
+        if let Some(shape) = &p.shape {
+            shape.check().map_err(platform_shape_error)?;
         }
         finite3(&self.gravity, "gravity")?;
         Ok(())
+    }
+}
+
+/// A platform shape's problem as a model error naming `platform.shape.<field>`.
+fn platform_shape_error(problem: ShapeProblem) -> ModelError {
+    match problem {
+        ShapeProblem::NonFinite { field, index, value } => {
+            let path = match field {
+                "points" => alloc::format!("platform.shape.points[{index}]"),
+                "radius" => "platform.shape.radius".into(),
+                _ => alloc::format!("platform.shape.{field}.{}", ["x", "y", "z"][index.min(2)]),
+            };
+            ModelError::new(ErrorKind::NonFinite).with_field(path).with_value(value)
+        }
+        ShapeProblem::NonPositive { field, value } => ModelError::new(ErrorKind::InvalidShape)
+            .with_field(alloc::format!("platform.shape.{field}"))
+            .with_value(value),
+        ShapeProblem::TooFewPoints { count } => ModelError::new(ErrorKind::InvalidShape)
+            .with_field("platform.shape.points")
+            .with_value(count as f64)
+            .with_detail("a convex hull needs at least 4 points"),
+        other => ModelError::new(ErrorKind::InvalidShape)
+            .with_field("platform.shape")
+            .with_detail(alloc::format!("{other}")),
     }
 }
 

@@ -309,9 +309,9 @@ impl<const N: usize, const M: usize> LoopMap<N, M> {
             let a = self
                 .robot
                 .forward_dynamics(&x, &t, &tau, &SVector::zeros())
-                .map_err(ControlError::Model)?;
+                .map_err(ControlError::Singularity)?;
             t += a * h;
-            x += self.robot.pose_rate(&x, &t).map_err(ControlError::Model)? * h;
+            x += self.robot.pose_rate(&x, &t).map_err(ControlError::Singularity)? * h;
         }
         let mut out = DVector::<f64>::zeros(2 * N + M);
         out.rows_mut(0, N).copy_from(&x);

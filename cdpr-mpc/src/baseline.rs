@@ -293,7 +293,7 @@ impl<const N: usize, const M: usize> Controller<N, M> for ComputedTorque<N, M> {
         let twist_d = reference.twist - twist_rate_d * s.dt;
         let mid_twist = reference.twist - twist_rate_d * (0.5 * s.dt);
         let back =
-            self.robot.pose_rate(&reference.pose, &mid_twist).map_err(ControlError::Model)?;
+            self.robot.pose_rate(&reference.pose, &mid_twist).map_err(ControlError::Singularity)?;
         let pose_d = reference.pose - back * s.dt;
         let e = self.pose_error(&input.pose, &pose_d);
         let e_dot = twist_d - input.twist;
@@ -348,7 +348,7 @@ impl<const N: usize, const M: usize> Controller<N, M> for ComputedTorque<N, M> {
         let acceleration_model = self
             .robot
             .forward_dynamics(&input.pose, &input.twist, &tau, &SVector::zeros())
-            .map_err(ControlError::Model)?;
+            .map_err(ControlError::Singularity)?;
         let predicted_twist = input.twist + acceleration_model * s.dt;
         if !all_finite(predicted_twist.as_slice()) {
             return Err(ControlError::NonFiniteOutput { what: "predicted twist" });

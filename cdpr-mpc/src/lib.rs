@@ -5,7 +5,7 @@
 //! the dynamics at the measured state, predicts `hp` states ahead with `hc` free tension
 //! vectors, and solves a box QP whose bounds are the tension limits. Tension distribution is
 //! part of the optimisation, so the command is always within the limits, even when the
-//! reference leaves the wrench-feasible workspace. The formulation is DESIGN section 4:
+//! reference leaves the wrench-feasible workspace. The formulation is [docs/mpc.md](https://github.com/cdpr-rs/cdpr/blob/main/docs/mpc.md):
 //! [`prediction`] holds the discretisation and the closed form of `Y = D y + E U + F`,
 //! [`condense`] the construction of `Hc` and `d` and its flop count, [`settings`] the
 //! parameters (paper values by default).
@@ -38,9 +38,17 @@
 //! operational space followed by a tension distribution method of `cdpr-kinematics`; it
 //! reports per step whether the wrench it asked for was feasible and `|W tau - w_d|`.
 //!
-//! Every step is allocation-free after construction. Without the default `std` feature the
-//! crate builds for `no_std` targets (with `alloc`, used at construction only). The crate
-//! README has the flop counts and a timing table over the horizons.
+//! Every step is allocation-free after construction. The crate README has the flop counts
+//! and a timing table over the horizons.
+//!
+//! # Features
+//!
+//! * `std` (default): the standard library.
+//! * `presets` (default; implies `std`): the `Mpc::hrpcable()` shortcut, which reads
+//!   cdpr-model's HRPCable preset (cdpr-model's `formats`: toml).
+//!
+//! With `default-features = false` the crate builds for `no_std` targets (with `alloc`,
+//! used at construction only).
 #![no_std]
 #![forbid(unsafe_code)]
 

@@ -1,4 +1,4 @@
-//! Times the closed loop of the paper's pick-and-place (DESIGN section 8, 38 s of simulated
+//! Times the closed loop of the paper's pick-and-place ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/experiments.md#pick-and-place-path), 38 s of simulated
 //! time): MPC at 100 Hz, tension loop at 1 kHz, plant at 10 kHz, FK from the encoders, the
 //! supervisor, all at the default settings.
 //!
@@ -11,7 +11,7 @@
 
 use std::time::Instant;
 
-use cdpr_kinematics::trajectory::Path;
+use cdpr_kinematics::trajectory::WaypointPath;
 use cdpr_model::{MotionPattern, presets};
 use cdpr_mpc::Mpc;
 use cdpr_sim::{PlantSettings, SimPlant, SimulationSettings, Timing, simulate};
@@ -27,7 +27,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path = Path::builder(MotionPattern::Spatial, pose(0.0, 1.0))
+    let path = WaypointPath::builder(MotionPattern::Spatial, pose(0.0, 1.0))
         .dwell(2.0)
         .segment(pose(-1.5, 1.5), 6.0)
         .dwell(2.0)

@@ -1,5 +1,5 @@
 //! Scenarios: a path, tension limits, payload events and faults, from the built-in
-//! experiments of the paper (DESIGN section 8) or from a TOML file.
+//! experiments of the paper ([the experiments](https://github.com/cdpr-rs/cdpr/blob/main/docs/experiments.md)) or from a TOML file.
 //!
 //! ```toml
 //! format = 1
@@ -54,7 +54,9 @@
 //! Any other field is refused, and so is a value out of its range (a negative time, a
 //! cable 0, a code beyond 0xFFFF), with an error naming the field.
 
-use std::path::{Path as FsPath, PathBuf};
+#[cfg(feature = "formats")]
+use std::path::Path;
+use std::path::PathBuf;
 
 use cdpr_kinematics::KinematicsError;
 use serde::{Deserialize, Serialize};
@@ -303,6 +305,7 @@ pub enum ScenarioError {
     },
     /// The file is not a scenario in TOML (a syntax error, a missing or unknown field, a
     /// value of the wrong type).
+    #[cfg(feature = "formats")]
     #[error("scenario {}", .path.display())]
     Syntax {
         /// The file.
@@ -427,7 +430,7 @@ fn seg(to: Vec<f64>, duration: f64, dwell: f64) -> Segment {
 }
 
 impl Scenario {
-    /// The pick-and-place of DESIGN section 8, nominal limits [100, 400] N (38 s).
+    /// The [pick-and-place](https://github.com/cdpr-rs/cdpr/blob/main/docs/experiments.md#pick-and-place-path), nominal limits [100, 400] N (38 s).
     pub fn nominal() -> Self {
         Scenario {
             format: SCENARIO_FORMAT,
@@ -482,8 +485,9 @@ impl Scenario {
         }
     }
 
-    /// Reads and checks a scenario file.
-    pub fn load(path: &FsPath) -> Result<Self, ScenarioError> {
+    /// Reads and checks a scenario file (feature `formats`).
+    #[cfg(feature = "formats")]
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path)
             .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
         let s: Scenario = toml::from_str(&text)
@@ -495,11 +499,12 @@ impl Scenario {
         Ok(s)
     }
 
-    /// A built-in name or a file path.
+    /// A built-in name or a file path (files with the feature `formats` only).
     pub fn from_spec(spec: &str) -> Result<Self, ScenarioError> {
         match Scenario::builtin(spec) {
             Some(s) => Ok(s),
-            None if FsPath::new(spec).exists() => Scenario::load(FsPath::new(spec)),
+            #[cfg(feature = "formats")]
+            None if Path::new(spec).exists() => Scenario::load(Path::new(spec)),
             None => Err(ScenarioError::Unknown { spec: spec.to_string() }),
         }
     }

@@ -9,7 +9,7 @@
 //!   ([`cdpr_qp::Feasibility`]);
 //! * **wrench closure** (fully constrained robots): `rank W = n` and a strictly positive
 //!   `tau` with `W tau = 0` ([`StaticsSolver::wrench_closure`]);
-//! * **interference-free** ([`InterferenceOptions`], parry3d-f64): cable-cable,
+//! * **interference-free** ([`InterferenceSettings`], parry3d-f64): cable-cable,
 //!   cable-platform, cable-obstacle and platform-obstacle;
 //! * **cable length** within `[l_min, l_max]` ([`LengthLimits`]);
 //!
@@ -18,15 +18,17 @@
 //! [`condition_number`] of `W`.
 //!
 //! [`WorkspaceAnalyzer::evaluate_grid`] evaluates a [`PoseGrid`] (a [`PositionGrid`] times
-//! an [`OrientationSet`]) in parallel with rayon and returns a [`WorkspaceMap`]:
-//! membership per position, the volume, and the per-pose reports. Each pose is evaluated
-//! from a cold start, so membership does not depend on the grid order or the number of
-//! threads. [`csv_string`] and [`section_svg`] write the map out.
+//! an [`OrientationSet`]) and returns a [`WorkspaceMap`]: membership per position, the
+//! volume, and the per-pose reports. With the feature `parallel` (default) the poses are
+//! spread over rayon's thread pool. Each pose is evaluated from a cold start, so
+//! membership does not depend on the grid order or the number of threads. [`csv_string`]
+//! writes the map out as CSV; the SVG cross-sections are drawn by the `cdpr` facade
+//! (`cdpr::plot`, feature `plot`), so that this crate does not depend on a plotting library.
 //!
 //! ```
 //! use cdpr_kinematics::workspace::{
 //!     Criteria, MetricSelection, OrientationSet, PoseGrid, PositionGrid, WorkspaceAnalyzer,
-//!     SectionPlot, section_svg,
+//!     csv_string,
 //! };
 //! use cdpr_model::{presets, Robot};
 //!
@@ -38,8 +40,9 @@
 //! let grid = PoseGrid::new(positions, OrientationSet::identity());
 //! let map = analyzer.evaluate_grid(&grid, None)?;
 //! println!("{} of {} positions, {:.3} m^2", map.inside_count, map.points(), map.volume);
-//! let svg = section_svg(&map, &SectionPlot::default())?;
-//! assert!(svg.contains("x (m)") && svg.contains("z (m)"));
+//! let csv = csv_string(&map);
+//! assert!(csv.starts_with("x,y,z,alpha,beta,gamma,inside,wrench_feasible,capacity_margin\n"));
+//! assert_eq!(csv.lines().count(), 1 + 9 * 7);
 //! # Ok::<(), cdpr_kinematics::workspace::WorkspaceError>(())
 //! ```
 //!
@@ -64,10 +67,10 @@ pub use analysis::{
 pub use error::{Result, WorkspaceError};
 pub use grid::{Axis, OrientationSet, PoseGrid, PositionGrid, pose_vector};
 pub use interference::{
-    DEFAULT_CLEARANCE_DIAMETERS, InterferenceOptions, InterferenceReport, InterferenceScene,
-    Obstacle, ObstacleShape, segment_distance,
+    DEFAULT_CLEARANCE_DIAMETERS, InterferenceReport, InterferenceScene, InterferenceSettings,
+    Obstacle, segment_distance,
 };
-pub use output::{Plane, SectionPlot, csv_string, section_svg, write_csv, write_svg};
+pub use output::{csv_string, write_csv};
 pub use spec::{Criteria, LengthLimits, MetricSelection, RequiredWrench};
 pub use statics::{
     DynStaticsSolver, GenericStaticsSolver, RANK_TOLERANCE, StaticsSolver, capacity_margin,

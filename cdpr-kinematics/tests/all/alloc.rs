@@ -6,7 +6,7 @@
 //! of the binary may run meanwhile.
 
 use crate::common::{Rng, hrp_pose, hrpcable_with_pulleys};
-use cdpr_kinematics::trajectory::Path;
+use cdpr_kinematics::trajectory::WaypointPath;
 use cdpr_kinematics::{
     ForwardKinematics, KinematicModel, Reference, TdMethod, TensionDistribution, cable_geometry,
     cable_kinematics, cable_lengths, estimate_twist, length_jacobian, reference_window,
@@ -27,7 +27,7 @@ fn the_fixed_size_path_does_not_allocate() {
         poses.iter().map(|x| cable_lengths(&robot, KinematicModel::Point, x).unwrap()).collect();
     let singular = SVector::<f64, 6>::new(0.0, 0.0, 1.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0);
     let p = |x: f64, z: f64| SVector::<f64, 6>::new(x, 0.0, z, 0.0, 0.0, 0.0);
-    let path = Path::builder(MotionPattern::Spatial, p(0.0, 1.0))
+    let path = WaypointPath::builder(MotionPattern::Spatial, p(0.0, 1.0))
         .dwell(2.0)
         .segment(p(-1.5, 1.5), 6.0)
         .build()
@@ -114,7 +114,7 @@ fn the_square_qp_does_not_allocate() {
 #[test]
 fn the_workspace_evaluator_does_not_allocate_per_pose() {
     use cdpr_kinematics::workspace::{
-        Criteria, DynWorkspaceAnalyzer, InterferenceOptions, MetricSelection, WorkspaceAnalyzer,
+        Criteria, DynWorkspaceAnalyzer, InterferenceSettings, MetricSelection, WorkspaceAnalyzer,
     };
     use cdpr_model::DynRobot;
 
@@ -124,7 +124,7 @@ fn the_workspace_evaluator_does_not_allocate_per_pose() {
     let metrics =
         MetricSelection { capacity_margin: true, tension_margin: true, ..Default::default() };
     let all = Criteria {
-        interference: Some(InterferenceOptions::default()),
+        interference: Some(InterferenceSettings::default()),
         cable_length: Some(cdpr_kinematics::workspace::LengthLimits { min: 0.1, max: 10.0 }),
         ..Criteria::static_equilibrium()
     };
@@ -150,5 +150,17 @@ fn the_workspace_evaluator_does_not_allocate_per_pose() {
     });
     assert!(inside > 0 && inside < 2 * poses.len(), "both answers occur: {inside}");
     assert_eq!(info_fixed.count_total, 0, "fixed: {info_fixed:?}");
+    // A pose that fails (not finite) costs no allocation either: the error names the
+    // field with a static name and an index.
+    let mut bad = poses[1];
+    bad[4] = f64::NAN;
+    let mut failures = 0;
+    let info_failing = allocation_counter::measure(|| {
+        for _ in 0..10 {
+            failures += ef.evaluate(&bad).is_err() as usize + ed.evaluate(&bad).is_err() as usize;
+        }
+    });
+    assert_eq!(failures, 20);
+    assert_eq!(info_failing.count_total, 0, "failing: {info_failing:?}");
     assert_eq!(info_dynamic.count_total, 0, "dynamic: {info_dynamic:?}");
 }

@@ -2,7 +2,7 @@
 //! (SVD pseudo-inverse), KKT optimality of the QP, improved versus plain closed form,
 //! agreement of the QP with cdpr-qp's feasibility problem, the barycentric centroid against
 //! a brute-force vertex enumeration, the puncture point, the HRPCable static check of
-//! DESIGN section 7, and the planar and suspended robots through the same code.
+//! docs/hrpcable.md#static-check, and the planar and suspended robots through the same code.
 
 use crate::common::{Rng, hrp_pose, planar4_in_code, suspended_pose, suspended8};
 use cdpr_kinematics::{
@@ -173,11 +173,7 @@ fn qp_is_optimal_and_equals_the_closed_form_inside_the_limits() {
     let weights = SVector::<f64, 8>::from_fn(|i, _| 0.5 + 0.25 * i as f64);
     let mut weighted = TensionDistribution::<6, 8>::with_settings(
         TdMethod::Qp,
-        TdSettings {
-            weights: Some(weights),
-            reference: Some(SVector::repeat(150.0)),
-            ..TdSettings::default()
-        },
+        TdSettings::default().weights(weights).reference(SVector::repeat(150.0)),
     )
     .unwrap();
     let (mut optimal, mut with_active) = (0, 0);
@@ -429,7 +425,7 @@ fn min_max_tension(
 }
 
 #[test]
-fn hrpcable_static_check_of_design_section_7() {
+fn hrpcable_static_check() {
     let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
     let mut feas = Feasibility::new(8, 6);
     let at = |z: f64| SVector::<f64, 6>::new(0.0, 0.0, z, 0.0, 0.0, 0.0);
@@ -552,7 +548,7 @@ fn bad_input_is_an_error() {
     ));
     let mut td = TensionDistribution::<6, 8>::with_settings(
         TdMethod::Qp,
-        TdSettings { weights: Some(SVector::repeat(-1.0)), ..TdSettings::default() },
+        TdSettings::default().weights(SVector::repeat(-1.0)),
     )
     .unwrap();
     assert!(matches!(

@@ -1,8 +1,6 @@
 //! Robots and independent reference computations shared by the workspace tests.
 
-use cdpr_model::{
-    Cable, CableProperties, MotionPattern, Platform, PlatformShape, RobotModel, Winch,
-};
+use cdpr_model::{Cable, CableProperties, MotionPattern, Platform, RobotModel, Shape, Winch};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// A model with the given cables; platform at the reference point, identity inertia.
@@ -25,6 +23,7 @@ pub fn model(
             shape: None,
         },
         gravity,
+        defaulted: Vec::new(),
     }
 }
 
@@ -69,7 +68,7 @@ pub fn suspended_four_cable(mass: f64, lo: f64, hi: f64) -> RobotModel {
 
 /// A box platform shape.
 pub fn with_box(mut m: RobotModel, half: Vector3<f64>) -> RobotModel {
-    m.platform.shape = Some(PlatformShape::Box { center: Vector3::zeros(), half_extents: half });
+    m.platform.shape = Some(Shape::Box { center: Vector3::zeros(), half_extents: half });
     m
 }
 
@@ -107,20 +106,4 @@ pub fn interval_method(w: &DMatrix<f64>, f: &DVector<f64>, lo: f64, hi: f64) -> 
         l1 = l1.min(a.max(b));
     }
     Some((l0, l1))
-}
-
-/// A deterministic pseudo-random generator (64-bit LCG), for reproducible test poses.
-pub struct Lcg(pub u64);
-
-impl Lcg {
-    /// Uniform in [0, 1).
-    pub fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in [a, b).
-    pub fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
 }

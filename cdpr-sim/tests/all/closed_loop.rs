@@ -9,7 +9,7 @@ use cdpr_hw::{
 };
 use cdpr_kinematics::control::{ControlError, Controller, ControllerInput, ControllerOutput};
 use cdpr_kinematics::equilibrium::null_space_step;
-use cdpr_kinematics::trajectory::{Path, Reference};
+use cdpr_kinematics::trajectory::{Reference, WaypointPath};
 use cdpr_model::MotionPattern;
 use cdpr_mpc::Mpc;
 use cdpr_sim::{
@@ -78,7 +78,7 @@ fn tension_step_settles_within_the_documented_time() {
     assert!(ts <= TUNED_SETTLING_TIME, "settled in {ts} s, documented {TUNED_SETTLING_TIME} s");
     // The documented figure is a measurement, not a loose bound.
     assert!(ts >= 0.8 * TUNED_SETTLING_TIME, "settled in {ts} s, far faster than documented");
-    // And the loop's gain matters: DESIGN's starting gains are slower.
+    // And the loop's gain matters: the starting proposal's gains (docs/tension-loop.md#starting-proposal) are slower.
     scenario.runner.tension_loop.proportional = 0.04;
     scenario.runner.tension_loop.integral = 0.75;
     let slow = simulate(&scenario, &Hover(x), &mut Step { before, after, at: 0.1 }).unwrap();
@@ -318,9 +318,9 @@ fn real_time_mode_measures_latency_jitter_and_overruns_without_real_time() {
     assert!(trip.time < 0.01);
 }
 
-fn pick_path() -> Path<6> {
+fn pick_path() -> WaypointPath<6> {
     let p = |x: f64, z: f64| X::new(x, 0.0, z, 0.0, 0.0, 0.0);
-    Path::builder(MotionPattern::Spatial, p(0.0, 1.0))
+    WaypointPath::builder(MotionPattern::Spatial, p(0.0, 1.0))
         .dwell(0.5)
         .segment(p(-0.3, 1.1), 2.0)
         .dwell(1.0)

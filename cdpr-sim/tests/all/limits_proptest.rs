@@ -19,6 +19,7 @@ struct Monitor {
     max_step: f64,
     all_finite: bool,
     count: usize,
+    disabled: bool,
 }
 
 impl WinchDrives<8> for Monitor {
@@ -37,6 +38,10 @@ impl WinchDrives<8> for Monitor {
         self.plant.enable()
     }
     fn disable(&mut self) {
+        // A disabled drive drops its set-point: the next command is measured from rest, as
+        // the acceleration limiter (which resets on disable too) sees it.
+        self.last = T::zeros();
+        self.disabled = true;
         self.plant.disable()
     }
     fn fault(&self) -> Option<DriveFault> {
@@ -99,6 +104,7 @@ proptest! {
             max_step: 0.0,
             all_finite: true,
             count: 0,
+            disabled: false,
         };
         let mut backend = VelocityLimiter::new(
             AccelerationLimiter::new(monitor, T::repeat(accel), 1e-3).unwrap(),
@@ -119,6 +125,8 @@ proptest! {
         prop_assert!(m.all_finite);
         prop_assert!(m.max_speed <= speed);
         prop_assert!(m.max_step <= accel * 1e-3 * (1.0 + 1e-12));
+        // Drives are disabled only by an escalation of a failed stop.
+        prop_assert_eq!(m.disabled, runner.drives_disabled());
         for r in &s.records {
             for i in 0..8 {
                 let t = r.desired_tensions[i];

@@ -7,7 +7,7 @@
 
 use crate::common::*;
 use cdpr_hw::safe_stop::model_deceleration;
-use cdpr_kinematics::trajectory::Path;
+use cdpr_kinematics::trajectory::WaypointPath;
 use cdpr_model::MotionPattern;
 use cdpr_mpc::{Mpc, MpcSettings};
 use cdpr_sim::{Fault, PlantSettings, SimulationSettings, Timing, simulate};
@@ -17,14 +17,14 @@ const SETTLE: f64 = 0.5;
 
 /// A quintic move along x through the centre whose peak speed is `speed`, and when it
 /// reaches it.
-fn path_at_speed(speed: f64) -> (Path<6>, f64) {
+fn path_at_speed(speed: f64) -> (WaypointPath<6>, f64) {
     let distance: f64 = if speed >= 0.5 { 2.0 } else { 0.4 };
     // The quintic blend's peak speed is 15/8 of the mean.
     let duration = 1.875 * distance / speed;
     let from = X::new(-distance / 2.0, 0.0, 1.0, 0.0, 0.0, 0.0);
     let to = X::new(distance / 2.0, 0.0, 1.0, 0.0, 0.0, 0.0);
     let dwell = 0.5;
-    let path = Path::builder(MotionPattern::Spatial, from)
+    let path = WaypointPath::builder(MotionPattern::Spatial, from)
         .dwell(dwell)
         .segment(to, duration)
         .dwell(5.0)
@@ -60,7 +60,7 @@ fn stop_run(fault: impl Fn(f64) -> Fault, speed: f64) -> (f64, f64, f64, f64, St
     (lo, hi, moved, stop_time, trip.reason.name().to_string())
 }
 
-fn path_start(path: &Path<6>) -> X {
+fn path_start(path: &WaypointPath<6>) -> X {
     use cdpr_kinematics::trajectory::Reference;
     path.sample(0.0).pose
 }

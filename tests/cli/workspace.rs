@@ -5,24 +5,13 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use cdpr_model::{Cable, CableProperties, MotionPattern, Platform, Robot, RobotModel, Winch};
-use clap::Parser;
 use nalgebra::{DMatrix, Matrix3, SVector, Vector3};
 use serde_json::Value;
 
-#[path = "../src/cli/workspace.rs"]
-#[allow(dead_code)]
-mod workspace;
-
-#[derive(Parser)]
-struct Cli {
-    #[command(flatten)]
-    args: workspace::WorkspaceArgs,
-}
-
+/// `cdpr workspace ARGV` in this process: Ok(stdout JSON) or Err(the printed error).
 fn run(argv: &[&str]) -> Result<Value, String> {
-    let cli = Cli::try_parse_from(std::iter::once("workspace").chain(argv.iter().copied()))
-        .map_err(|e| e.to_string())?;
-    let out = workspace::run(&cli.args)?;
+    let args: Vec<&str> = std::iter::once("workspace").chain(argv.iter().copied()).collect();
+    let out = crate::run_cdpr(&args)?;
     serde_json::from_str(&out).map_err(|e| format!("not JSON: {out}: {e}"))
 }
 
@@ -33,7 +22,7 @@ fn temp(name: &str) -> PathBuf {
 #[test]
 fn hrpcable_vertical_line_at_reduced_limits() {
     // 30 cells of 5 cm over z in [0.5, 2.0] at x = y = 0: feasible from below 0.5 m up to
-    // 1.2-1.35 m (DESIGN section 7), so 15 to 17 of the centres 0.525 ... 1.975.
+    // 1.2-1.35 m (docs/hrpcable.md#static-check), so 15 to 17 of the centres 0.525 ... 1.975.
     let v = run(&[
         "--robot",
         "hrpcable",
@@ -192,6 +181,7 @@ fn planar_model() -> RobotModel {
             shape: None,
         },
         gravity: Vector3::new(0.0, -9.81, 0.0),
+        defaulted: Vec::new(),
     }
 }
 
