@@ -33,6 +33,7 @@
 //! Nothing in [`Runner::tick`] allocates: the reference window is sized at construction.
 
 use cdpr_kinematics::control::{ControlError, Controller, ControllerInput, SolveStatus};
+use cdpr_kinematics::null_space_projector;
 use cdpr_kinematics::trajectory::{Reference, TrajectorySample};
 use cdpr_model::Robot;
 use cdpr_model::pose::rotation_log;
@@ -258,6 +259,20 @@ pub fn following_error<const N: usize, const M: usize>(
 
 /// Whether the pose estimate can still be trusted after a trip for `reason` (the encoders
 /// and the forward kinematics were not the fault).
+/// Whether a trip puts the tension readings in doubt: a lost, stuck or non-finite load pin,
+/// or a measured tension out of range (which may be the pin's fault, not the cable's).
+fn tensions_distrusted(reason: &TripReason) -> bool {
+    use crate::supervisor::Signal;
+    matches!(
+        reason,
+        TripReason::TensionSensorLost { .. }
+            | TripReason::TensionSensorStuck { .. }
+            | TripReason::NonFinite { signal: Signal::MeasuredTension, .. }
+            | TripReason::TensionOutOfRange { .. }
+            | TripReason::SlackCable { .. }
+    )
+}
+
 fn estimate_trusted(reason: &TripReason) -> bool {
     use crate::supervisor::Signal;
     !matches!(
@@ -792,7 +807,6 @@ impl<const N: usize, const M: usize> Runner<N, M> {
                 }
             }
             _ => {
-                self.tension.reset();
                 // The ramp along the platform's motion: while the encoders and the
                 // estimate can be trusted (a lost pin, a drive fault), each winch follows
                 // the inverse kinematics of the decelerating stop twist at the current
@@ -823,9 +837,34 @@ impl<const N: usize, const M: usize> Runner<N, M> {
                                 twist += direction * shift;
                             }
                         }
-                        self.tension.feedforward(w, &twist)
+                        // The tension loop keeps correcting the internal force (the
+                        // null-space part of the tension error, which moves no platform)
+                        // towards the one at the trip: the drives' velocity lag on the ramp
+                        // and the faulted drive's own ramp otherwise drift the cables'
+                        // tensions apart until one slackens. Only while every reading is
+                        // trusted: after a trip on a load pin or on a measured tension, an
+                        // unknown cable tension would be pulled along blindly.
+                        let trip = self.supervisor.trip().map(|trip| trip.reason);
+                        let readings_trusted = !trip.is_some_and(|r| tensions_distrusted(&r))
+                            && reading.valid.iter().all(|&v| v)
+                            && reading.tensions.iter().all(|v| v.is_finite());
+                        let error = self.desired_tensions - reading.tensions;
+                        match null_space_projector(w).filter(|_| readings_trusted) {
+                            Some(projector) => {
+                                let target = reading.tensions + projector * error;
+                                let measured = reading.tensions;
+                                self.tension.update(&target, &measured, w, &twist)
+                            }
+                            None => {
+                                self.tension.reset();
+                                self.tension.feedforward(w, &twist)
+                            }
+                        }
                     }
-                    _ => self.stop.ramp_commands(t),
+                    _ => {
+                        self.tension.reset();
+                        self.stop.ramp_commands(t)
+                    }
                 }
             }
         }

@@ -7,7 +7,7 @@
 //! rest of this crate they report "no such tensions" in the answer, not as an error.
 
 use cdpr_model::Robot;
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use crate::error::{KinematicsError, Result, check_finite};
 use crate::tension::{TdMethod, TdResult, TensionDistribution};
@@ -74,18 +74,28 @@ pub fn null_space_step<const N: usize, const M: usize>(
             reason: "must be finite",
         });
     }
-    let w = robot.wrench_matrix(pose);
-    let ones = SVector::<f64, M>::repeat(1.0);
-    // A failed Cholesky of W W^T is a rank-deficient W: no projection, an answer.
-    let Some(y) = cdpr_model::solve_spd(w * w.transpose(), &(w * ones)) else {
+    let Some(projector) = null_space_projector(&robot.wrench_matrix(pose)) else {
         return Ok(None);
     };
-    let direction = ones - w.transpose() * y;
+    let direction = projector * SVector::<f64, M>::repeat(1.0);
     let scale = direction.amax();
     if scale.is_nan() || scale <= 1e-9 {
         return Ok(None);
     }
     Ok(Some(tensions + direction * (step / scale)))
+}
+
+/// The orthogonal projector `N = I - W^T (W W^T)^-1 W` on the null space of `W`: `N tau`
+/// is the internal force of `tau`, the part that changes no platform wrench. Symmetric to
+/// rounding. `None` when `W` is rank deficient (the Cholesky of `W W^T` fails), an answer
+/// rather than an error: per-tick callers fall back to what they did without it.
+pub fn null_space_projector<const N: usize, const M: usize>(
+    wrench_matrix: &SMatrix<f64, N, M>,
+) -> Option<SMatrix<f64, M, M>> {
+    let w = wrench_matrix;
+    let chol = (w * w.transpose()).cholesky()?;
+    let projector = SMatrix::<f64, M, M>::identity() - w.tr_mul(&chol.solve(w));
+    Some((projector + projector.transpose()) * 0.5)
 }
 
 #[cfg(test)]

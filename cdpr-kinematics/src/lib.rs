@@ -123,7 +123,7 @@ pub use diff::{
     CableKinematics, DynCableKinematics, GenericCableKinematics, cable_accelerations,
     cable_kinematics, cable_velocities, length_jacobian, wrench_matrix_rate,
 };
-pub use equilibrium::{equilibrium_tensions, null_space_step};
+pub use equilibrium::{equilibrium_tensions, null_space_projector, null_space_step};
 pub use error::{KinematicsError, Result};
 pub use fk::{
     DynWinchCalibration, FkSettings, FkSolution, FkStatus, ForwardKinematics,

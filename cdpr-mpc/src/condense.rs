@@ -41,6 +41,7 @@
 
 use alloc::vec;
 use alloc::vec::Vec;
+use cdpr_kinematics::null_space_projector;
 use cdpr_kinematics::trajectory::TrajectorySample;
 use core::f64::consts::PI;
 
@@ -150,12 +151,9 @@ impl<const N: usize, const M: usize> Condenser<N, M> {
         if self.reference_tension.is_none() {
             return k;
         }
-        let w = &lin.wrench_matrix;
-        let Some(chol) = (w * w.transpose()).cholesky() else { return k };
-        let projector = SMatrix::<f64, M, M>::identity() - w.tr_mul(&chol.solve(w));
-        // N is idempotent and symmetric, so N^T k_N N = k_N N; symmetrised exactly, as the
-        // QP expects.
-        (projector + projector.transpose()) * (0.5 * self.internal_force_weight)
+        let Some(projector) = null_space_projector(&lin.wrench_matrix) else { return k };
+        // N is idempotent and symmetric, so N^T k_N N = k_N N.
+        projector * self.internal_force_weight
     }
 
     /// The tabulated horizon coefficients.

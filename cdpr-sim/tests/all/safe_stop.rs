@@ -66,12 +66,8 @@ fn path_start(path: &WaypointPath<6>) -> X {
 }
 
 fn check(name: &str, fault: impl Fn(f64) -> Fault + Copy, reason: &str) {
-    check_at(name, fault, reason, &[0.1, 0.5, 1.0]);
-}
-
-fn check_at(name: &str, fault: impl Fn(f64) -> Fault + Copy, reason: &str, speeds: &[f64]) {
     let (tau_min, tau_max) = (100.0, 400.0);
-    for &speed in speeds {
+    for speed in [0.1, 0.5, 1.0] {
         let (lo, hi, moved, stop_time, tripped) = stop_run(fault, speed);
         eprintln!(
             "{name} at {speed} m/s: true tensions {lo:.1}..{hi:.1} N from the trip, at rest within {stop_time:.2} s (moved {:.3} mm after)",
@@ -97,20 +93,11 @@ fn a_lost_load_pin_stops_the_platform_with_a_coordinated_ramp() {
 
 /// The faulted drive follows no command: it stops on its own quick-stop ramp
 /// (`cdpr_hw::safe_stop::drive_quick_stop_deceleration`) and the others are ramped along
-/// the platform's motion, corrected to match it.
+/// the platform's motion, corrected to match it, with the tension loop correcting the
+/// internal force.
 #[test]
 fn a_drive_fault_stops_the_platform_with_a_coordinated_ramp() {
-    let fault = |t| Fault::DriveFault { axis: 5, time: t, code: 0x7500 };
-    check_at("drive fault", fault, "drive_fault", &[0.1]);
-}
-
-/// Not met: with the faulted drive on its own quick-stop ramp, a cable goes slack (true
-/// tension 0.0 N, peak 271 N) at 0.5 m/s; see the README. The bound is kept.
-#[test]
-#[ignore = "not met at 0.5 and 1 m/s: a cable goes slack (0.0 N) with the faulted drive on its own quick-stop ramp"]
-fn a_drive_fault_at_speed_stops_the_platform_with_a_coordinated_ramp() {
-    let fault = |t| Fault::DriveFault { axis: 5, time: t, code: 0x7500 };
-    check_at("drive fault", fault, "drive_fault", &[0.5, 1.0]);
+    check("drive fault", |t| Fault::DriveFault { axis: 5, time: t, code: 0x7500 }, "drive_fault");
 }
 
 #[test]
