@@ -6,7 +6,8 @@
 use cdpr_kinematics::trajectory::WaypointPath;
 use cdpr_model::{MotionPattern, Robot, RobotModel};
 use cdpr_mpc::{
-    ComputedTorque, ComputedTorqueSettings, Mpc, MpcSettings, OffsetFree, Regularisation,
+    ComputedTorque, ComputedTorqueSettings, Mpc, MpcSettings, OffsetFree, PreviousTensions,
+    Regularisation,
 };
 use nalgebra::{Matrix3, SVector, Vector3};
 use serde::Serialize;
@@ -141,6 +142,12 @@ pub struct RunReport {
     pub measured_tension_min: f64,
     /// Highest measured tension (N).
     pub measured_tension_max: f64,
+    /// Lowest true tension, what the plant's cables carry (N; absent without ground truth).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub true_tension_min: Option<f64>,
+    /// Highest true tension (N; absent without ground truth).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub true_tension_max: Option<f64>,
     /// Controller steps with a commanded tension outside the limits.
     pub limit_violations: u64,
     /// Median controller compute time per step (us).
@@ -257,6 +264,9 @@ pub fn mpc_settings<const N: usize, const M: usize>(
     match kind {
         ControllerKind::MpcPaper => s.regularisation(Regularisation::Paper),
         ControllerKind::MpcOffsetFree => s.offset_free(Some(OffsetFree::default())),
+        // z = the last command: the measured tensions carry the load pins' noise into
+        // every first tension step (docs/mpc.md, previous tensions).
+        ControllerKind::Mpc => s.previous_tensions(PreviousTensions::LastCommand),
         _ => s,
     }
 }
@@ -322,6 +332,10 @@ pub fn report_of<const N: usize, const M: usize>(
     let payload_time = scenario.payloads.iter().map(|p| p.time).fold(f64::INFINITY, f64::min);
     let after = payload_time.is_finite().then(|| s.tracking_between(payload_time, f64::INFINITY));
     let after_trip = s.trip.map(|trip| true_tension_extremes_from(s, trip.time));
+    let (true_min, true_max) = match true_tension_extremes_from(s, f64::NEG_INFINITY) {
+        (lo, hi) if lo <= hi => (Some(lo), Some(hi)),
+        _ => (None, None),
+    };
     RunReport {
         scenario: scenario.name.clone(),
         controller: controller.name().into(),
@@ -334,6 +348,8 @@ pub fn report_of<const N: usize, const M: usize>(
         commanded_tension_max: s.commanded_tension.max,
         measured_tension_min: s.measured_tension.min,
         measured_tension_max: s.measured_tension.max,
+        true_tension_min: true_min,
+        true_tension_max: true_max,
         limit_violations: s.limit_violations,
         controller_time_median_us: s.controller_time.median * 1e6,
         controller_time_p99_us: s.controller_time.p99 * 1e6,

@@ -99,7 +99,7 @@ fn payload_quick_orientation_within_the_papers_bound() {
 /// 0.14 deg. (Plain `mpc` has no integral action: the 11.5 kg it does not know leave a
 /// steady offset, 6.9 mm on the full run, reported as it is.)
 #[test]
-fn paper_target_payload_quick_translation_within_the_papers_bound() {
+fn payload_quick_offset_free_meets_the_target() {
     let (r, _) = quick_run(Scenario::payload(), ControllerKind::MpcOffsetFree);
     let t = r.max_translation_error_after_payload_mm.unwrap();
     let o = r.max_orientation_error_after_payload_deg.unwrap();
@@ -108,11 +108,13 @@ fn paper_target_payload_quick_translation_within_the_papers_bound() {
     assert_eq!(r.limit_violations, 0);
 }
 
-/// Every MPC variant keeps its commands within 260 N on the reduced run.
+/// Every MPC variant keeps its commands within 260 N on the reduced run, and the true
+/// tensions of `mpc` and `mpc-offset-free` stay within the limits +- 10 N (issue 15; the
+/// paper's cost, `mpc-paper`, is reported as it is).
 #[test]
 fn reduced_quick_every_mpc_keeps_260_n() {
-    for kind in [ControllerKind::MpcPaper, ControllerKind::MpcOffsetFree] {
-        let (r, _) = quick_run(Scenario::reduced(), kind);
+    for kind in [ControllerKind::Mpc, ControllerKind::MpcPaper, ControllerKind::MpcOffsetFree] {
+        let (r, summary) = quick_run(Scenario::reduced(), kind);
         assert!(
             r.commanded_tension_max <= 260.0 + 1e-9,
             "{}: {}",
@@ -120,6 +122,12 @@ fn reduced_quick_every_mpc_keeps_260_n() {
             r.commanded_tension_max
         );
         assert_eq!(r.limit_violations, 0);
+        let (lo, hi) = true_tension_range(&summary);
+        assert_eq!((r.true_tension_min, r.true_tension_max), (Some(lo), Some(hi)));
+        eprintln!("{}: true tensions {lo:.2}..{hi:.2} N", r.controller);
+        if kind != ControllerKind::MpcPaper {
+            assert!(lo >= 90.0 && hi <= 270.0, "{}: true tensions {lo}..{hi} N", r.controller);
+        }
     }
 }
 
