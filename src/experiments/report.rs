@@ -146,13 +146,24 @@ pub fn verdicts(reports: &[RunReport]) -> Vec<String> {
                 let t = m.max_translation_error_after_payload_mm.unwrap_or(f64::NAN);
                 let o = m.max_orientation_error_after_payload_deg.unwrap_or(f64::NAN);
                 let ok = t < 6.0 && o < 0.14;
+                // The payload is a disturbance the plain MPC does not model: the offset-free
+                // option is the answer to it, so its figure belongs on the same line.
+                let offset_free = find(reports, s, "mpc-offset-free").map_or(String::new(), |f| {
+                    let t = f.max_translation_error_after_payload_mm.unwrap_or(f64::NAN);
+                    let o = f.max_orientation_error_after_payload_deg.unwrap_or(f64::NAN);
+                    format!(
+                        "; mpc-offset-free {} with {t:.2} mm / {o:.3} deg",
+                        if t < 6.0 && o < 0.14 { "REPRODUCES it" } else { "does NOT" }
+                    )
+                });
                 format!(
-                    "payload: {} - after the 11.5 kg payload, MPC max error {:.2} mm / {:.3} deg (estimated {:.2} mm / {:.3} deg) against the paper's < 6 mm / < 0.14 deg",
+                    "payload: {} - after the 11.5 kg payload, MPC max error {:.2} mm / {:.3} deg (estimated {:.2} mm / {:.3} deg) against the paper's < 6 mm / < 0.14 deg{}",
                     if ok { "REPRODUCED" } else { "NOT reproduced" },
                     t,
                     o,
                     m.estimated_max_translation_error_after_payload_mm.unwrap_or(f64::NAN),
                     m.estimated_max_orientation_error_after_payload_deg.unwrap_or(f64::NAN),
+                    offset_free,
                 )
             }
             (other, Some(m)) => format!(
