@@ -44,6 +44,12 @@ pub enum ErrorKind {
     Unsupported,
     /// Reading or writing a file failed.
     Io,
+    /// An input is larger than a loader's limit (the file, or what its XML entities
+    /// expand to); see [`crate::limits`].
+    TooLarge,
+    /// The geometry cannot hold or move the platform at the reference pose: a zero-length
+    /// cable, or a wrench matrix of rank below n.
+    DegenerateGeometry,
     /// The mass matrix could not be factorised.
     SingularMassMatrix,
     /// The pose is at a singularity of its representation (Euler XYZ with cos beta = 0).
@@ -66,6 +72,8 @@ impl ErrorKind {
             ErrorKind::Parse => "model file error",
             ErrorKind::Unsupported => "unsupported",
             ErrorKind::Io => "i/o error",
+            ErrorKind::TooLarge => "input too large",
+            ErrorKind::DegenerateGeometry => "degenerate geometry",
             ErrorKind::SingularMassMatrix => "mass matrix is not positive definite",
             ErrorKind::Singularity => "pose at a representation singularity",
         }

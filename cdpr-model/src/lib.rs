@@ -72,6 +72,8 @@ extern crate std;
 
 pub mod dispatch;
 pub mod error;
+#[cfg(feature = "std")]
+pub mod geometry;
 pub mod model;
 pub mod pattern;
 pub mod pose;
@@ -82,6 +84,8 @@ pub mod shape;
 pub mod format;
 #[cfg(feature = "formats")]
 pub mod io;
+#[cfg(feature = "std")]
+pub mod limits;
 #[cfg(feature = "formats")]
 pub mod presets;
 

@@ -380,6 +380,23 @@ impl RobotModel {
             shape.check().map_err(platform_shape_error)?;
         }
         finite3(&self.gravity, "gravity")?;
+        // Finite inputs can still overflow in a product: the weight m g and its moment
+        // c x m g enter every gravity wrench, and an infinite one would surface far from
+        // the mass that caused it.
+        let weight = p.mass * self.gravity;
+        let moment = p.com.cross(&weight);
+        if weight.iter().chain(moment.iter()).any(|v| !v.is_finite()) {
+            return Err(ModelError::new(ErrorKind::NonFinite)
+                .with_field("platform.mass")
+                .with_value(p.mass)
+                .with_detail(alloc::format!(
+                    "the weight m g (this mass times gravity [{}, {}, {}] m/s^2) or its moment \
+                     about the origin overflows f64",
+                    self.gravity.x,
+                    self.gravity.y,
+                    self.gravity.z
+                )));
+        }
         Ok(())
     }
 }

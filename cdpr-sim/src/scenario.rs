@@ -488,7 +488,8 @@ impl Scenario {
     /// Reads and checks a scenario file (feature `formats`).
     #[cfg(feature = "formats")]
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path)
+        // Not a FIFO (which would block), not more than the limit of every input file.
+        let text = cdpr_model::limits::read_input_file(path, cdpr_model::limits::MAX_INPUT_BYTES)
             .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
         let s: Scenario = toml::from_str(&text)
             .map_err(|source| ScenarioError::Syntax { path: path.to_path_buf(), source })?;

@@ -372,8 +372,13 @@ fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> CliResult<Valu
             } else if v.len() == N {
                 SVector::<f64, N>::from_column_slice(&v)
             } else {
-                let reason =
-                    format!("expected 6 values (fx,fy,fz,mx,my,mz) or {N}, got {}", v.len());
+                // A 6-DOF robot takes the spatial wrench only: name the count once.
+                let counts = if N == 6 {
+                    "6 values (fx,fy,fz,mx,my,mz)".to_string()
+                } else {
+                    format!("6 values (fx,fy,fz,mx,my,mz) or {N} (the robot's own wrench)")
+                };
+                let reason = format!("expected {counts}, got {}", v.len());
                 return Err(CliError::argument("--wrench", reason));
             }
         }

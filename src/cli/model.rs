@@ -2,9 +2,9 @@
 
 use std::path::Path;
 
-use cdpr_model::RobotModel;
 use cdpr_model::format::ModelFile;
 use cdpr_model::io;
+use cdpr_model::{ErrorKind, ModelError, RobotModel};
 use clap::Subcommand;
 use serde_json::Value;
 
@@ -20,8 +20,10 @@ pub enum ModelCommand {
         #[arg(long)]
         robot: String,
     },
-    /// Check a model file: exit 0 with a one-line summary (and a warning line naming the
-    /// numbers the file does not give, filled in with defaults), or 2 with the error.
+    /// Check a model file: exit 0 with a one-line summary (and warning lines naming the
+    /// numbers the file does not give, filled in with defaults, and cables that share an
+    /// anchor or attachment point), or 2 with the error (also for a geometry that cannot
+    /// hold the platform at the zero pose: a zero-length cable, W of rank below n).
     Validate {
         /// The robot spec, as for `--robot`.
         path: String,
@@ -92,6 +94,15 @@ pub fn run(cmd: &ModelCommand) -> CliResult {
         }
         ModelCommand::Validate { path } => {
             let m = load_robot(path)?;
+            let issues = m.geometry_issues();
+            let errors: Vec<String> =
+                issues.iter().filter(|i| i.is_error()).map(ToString::to_string).collect();
+            if !errors.is_empty() {
+                return Err(ModelError::new(ErrorKind::DegenerateGeometry)
+                    .with_file(path.as_str())
+                    .with_detail(errors.join("; "))
+                    .into());
+            }
             let mut text = format!(
                 "ok: {} ({}, n = {}, m = {} cables, platform {} kg)",
                 m.name,
@@ -103,6 +114,9 @@ pub fn run(cmd: &ModelCommand) -> CliResult {
             if let Some(warning) = defaults_warning(&m) {
                 text.push('\n');
                 text.push_str(&warning);
+            }
+            for issue in &issues {
+                text.push_str(&format!("\nwarning: {}: {issue}", m.name));
             }
             Ok(text)
         }

@@ -27,11 +27,9 @@ fn bad(input: &Path, reason: impl Into<String>) -> CliError {
 /// mismatched sizes, `lo > hi`, non-finite numbers, asymmetric or not
 /// positive definite `H`, rank-deficient `A`.
 pub fn run(input: &Path) -> CliResult {
-    let text = std::fs::read_to_string(input).map_err(|source| CliError::Io {
-        path: input.to_path_buf(),
-        action: "read",
-        source,
-    })?;
+    let limit = cdpr_model::limits::MAX_INPUT_BYTES;
+    let text = cdpr_model::limits::read_input_file(input, limit)
+        .map_err(|source| CliError::Io { path: input.to_path_buf(), action: "read", source })?;
     let v: Value = serde_json::from_str(&text)
         .map_err(|source| CliError::Json { path: input.to_path_buf(), source })?;
     let obj = v.as_object().ok_or_else(|| bad(input, "the problem must be a JSON object"))?;

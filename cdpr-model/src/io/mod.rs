@@ -64,11 +64,16 @@ pub fn to_json_string(model: &RobotModel) -> Result<String> {
         .map_err(|e| ModelError::new(ErrorKind::Io).with_detail(e.to_string()))
 }
 
+/// The text of the model file at `path`, through [`crate::limits::read_input_file`]: a
+/// path that is not a regular file, or a file larger than
+/// [`MAX_INPUT_BYTES`](crate::limits::MAX_INPUT_BYTES), is refused before it is read.
 pub(crate) fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| {
-        ModelError::new(ErrorKind::Io)
-            .with_file(path.display().to_string())
-            .with_detail(e.to_string())
+    crate::limits::read_input_file(path, crate::limits::MAX_INPUT_BYTES).map_err(|e| {
+        let kind = match e.kind() {
+            std::io::ErrorKind::FileTooLarge => ErrorKind::TooLarge,
+            _ => ErrorKind::Io,
+        };
+        ModelError::new(kind).with_file(path.display().to_string()).with_detail(e.to_string())
     })
 }
 
@@ -98,13 +103,16 @@ pub fn load(path: &Path) -> Result<RobotModel> {
 
 /// Loads a robot from a command-line spec: a preset name, a model file, a CASPR
 /// directory, or a CASPR pair `bodies.xml,cables.xml`.
+///
+/// A path that exists is loaded as such, even when its name holds a comma; only then is
+/// a comma read as the separator of a CASPR pair.
 pub fn load_spec(spec: &str) -> Result<RobotModel> {
-    if let Some((a, b)) = spec.split_once(',') {
-        return caspr::load_pair(Path::new(a.trim()), Path::new(b.trim()));
-    }
     let path = Path::new(spec);
     if path.exists() {
         return load(path);
+    }
+    if let Some((a, b)) = spec.split_once(',') {
+        return caspr::load_pair(Path::new(a.trim()), Path::new(b.trim()));
     }
     if crate::presets::NAMES.iter().any(|n| n.eq_ignore_ascii_case(spec)) {
         return crate::presets::by_name(spec);
