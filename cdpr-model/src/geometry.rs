@@ -10,8 +10,10 @@
 //! * cables of zero length there (errors: such a cable has no direction),
 //! * a wrench matrix W of rank below n there (an error: some wrench cannot be produced at
 //!   all, so the platform cannot be held),
-//! * cables that share an anchor point, or an attachment point on a platform that
-//!   rotates (warnings: legal, but often a copy-paste slip, and a cause of the above).
+//! * cables that share an anchor point (a warning: two winches cannot draw from one point,
+//!   so this is most often a copy-paste slip), and a platform whose attachment points
+//!   all coincide although it rotates (a warning, with the rank error it causes: many
+//!   robots join two cables at one attachment point, but not all of them).
 //!
 //! ```
 //! use cdpr_model::{geometry::GeometryIssue, presets};
@@ -71,11 +73,8 @@ pub enum GeometryIssue {
         /// The groups of cables, each of two or more.
         groups: Vec<Vec<usize>>,
     },
-    /// Cables that share an attachment point on a platform that rotates.
-    CoincidentAttachments {
-        /// The groups of cables, each of two or more.
-        groups: Vec<Vec<usize>>,
-    },
+    /// Every attachment point is the same, on a platform that rotates.
+    CoincidentAttachments,
 }
 
 impl GeometryIssue {
@@ -143,9 +142,10 @@ impl fmt::Display for GeometryIssue {
                  coincide or line up)"
             ),
             GeometryIssue::CoincidentAnchors { groups } => groups_text(f, groups, "anchor point"),
-            GeometryIssue::CoincidentAttachments { groups } => {
-                groups_text(f, groups, "attachment point")
-            }
+            GeometryIssue::CoincidentAttachments => f.write_str(
+                "all cables share one attachment point: the platform is held at a single \
+                 point, and no cable can exert a moment about it",
+            ),
         }
     }
 }
@@ -233,11 +233,12 @@ impl RobotModel {
             issues.push(GeometryIssue::CoincidentAnchors { groups });
         }
         // A platform that only translates is a point: its attachments may well coincide.
-        if self.motion_pattern != MotionPattern::Translational {
-            let groups = coincident(&attachments, tolerance);
-            if !groups.is_empty() {
-                issues.push(GeometryIssue::CoincidentAttachments { groups });
-            }
+        if self.motion_pattern != MotionPattern::Translational
+            && coincident(&attachments, tolerance)
+                .first()
+                .is_some_and(|g| g.len() == attachments.len())
+        {
+            issues.push(GeometryIssue::CoincidentAttachments);
         }
         issues
     }

@@ -10,7 +10,8 @@
 //!
 //! The XML importers also cap the text that entity references may add to a document
 //! ([`MAX_ENTITY_EXPANSION_BYTES`]): a small file can declare one large entity and
-//! reference it many times, and the parser would build the whole expansion in memory.
+//! reference it many times, and the parser would build the whole expansion in memory;
+//! and the depth to which elements nest ([`MAX_XML_DEPTH`]).
 //!
 //! ```
 //! use cdpr_model::limits::{MAX_INPUT_BYTES, read_input_file};
@@ -42,6 +43,11 @@ pub const MAX_INPUT_BYTES: u64 = 16 * 1024 * 1024;
 /// The most text (bytes) that XML entity references may add to a document: 1 MiB. Files
 /// in use declare no entities, or a few short ones.
 pub const MAX_ENTITY_EXPANSION_BYTES: u64 = 1024 * 1024;
+
+/// The deepest nesting of XML elements read: 64 levels. Robot files nest a handful; one
+/// of the XML libraries recurses once per level, and a file nested a hundred thousand
+/// levels deep would overflow its stack.
+pub const MAX_XML_DEPTH: usize = 64;
 
 /// What kind of thing a path that is not a regular file is, for the message.
 fn kind_of(file_type: std::fs::FileType) -> &'static str {

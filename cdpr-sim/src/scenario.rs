@@ -491,7 +491,14 @@ impl Scenario {
         // Not a FIFO (which would block), not more than the limit of every input file.
         let text = cdpr_model::limits::read_input_file(path, cdpr_model::limits::MAX_INPUT_BYTES)
             .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
-        let s: Scenario = toml::from_str(&text)
+        Scenario::from_toml_str(&text, path)
+    }
+
+    /// Reads and checks the text of a scenario file; `path` names it in errors (feature
+    /// `formats`).
+    #[cfg(feature = "formats")]
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let s: Scenario = toml::from_str(text)
             .map_err(|source| ScenarioError::Syntax { path: path.to_path_buf(), source })?;
         s.check().map_err(|e| ScenarioError::Invalid {
             path: path.to_path_buf(),

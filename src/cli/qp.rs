@@ -20,7 +20,9 @@ fn bad(input: &Path, reason: impl Into<String>) -> CliError {
     CliError::Input { path: input.to_path_buf(), reason: reason.into() }
 }
 
-/// Reads the problem at `input`, solves it, and returns the result as JSON text.
+/// Reads the problem at `input` (a regular file of at most
+/// [`MAX_INPUT_BYTES`](cdpr_model::limits::MAX_INPUT_BYTES)), solves it, and returns the
+/// result as JSON text.
 ///
 /// # Errors
 /// Unreadable file, invalid JSON, missing or mistyped fields, non-square `H`,
@@ -30,7 +32,16 @@ pub fn run(input: &Path) -> CliResult {
     let limit = cdpr_model::limits::MAX_INPUT_BYTES;
     let text = cdpr_model::limits::read_input_file(input, limit)
         .map_err(|source| CliError::Io { path: input.to_path_buf(), action: "read", source })?;
-    let v: Value = serde_json::from_str(&text)
+    run_text(&text, input)
+}
+
+/// Solves the problem in `text`, the content of the file `input` (named in errors), and
+/// returns the result as JSON text.
+///
+/// # Errors
+/// As [`run`], but for reading the file.
+pub fn run_text(text: &str, input: &Path) -> CliResult {
+    let v: Value = serde_json::from_str(text)
         .map_err(|source| CliError::Json { path: input.to_path_buf(), source })?;
     let obj = v.as_object().ok_or_else(|| bad(input, "the problem must be a JSON object"))?;
 

@@ -3,10 +3,13 @@
 //! them) and through the binary (`CARGO_BIN_EXE_cdpr`: exit codes, stdout and stderr), the
 //! SVG figures, and the example `own_robot_size`.
 
+mod hostile_model;
 mod kinematics;
+mod limits;
 mod model;
 mod own_robot_size;
 mod plot;
+mod qp_proptest;
 mod simulate;
 mod workspace;
 

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use roxmltree::{Document, Node, ParsingOptions};
 
 use crate::error::{ErrorKind, ModelError, Result};
-use crate::limits::MAX_ENTITY_EXPANSION_BYTES;
+use crate::limits::{MAX_ENTITY_EXPANSION_BYTES, MAX_XML_DEPTH};
 
 /// How deep entity references nest before the parser gives up (roxmltree stops at 10
 /// levels); sizes are counted one level further, so that the estimate stays an upper
@@ -159,12 +159,29 @@ pub(crate) fn parse_document<'a>(text: &'a str, source: &str) -> Result<Document
         )));
     }
     let options = ParsingOptions { allow_dtd: true, ..ParsingOptions::default() };
-    Document::parse_with_options(text, options).map_err(|e| {
+    let doc = Document::parse_with_options(text, options).map_err(|e| {
         ModelError::new(ErrorKind::Parse)
             .with_file(source)
             .with_line(e.pos().row as usize)
             .with_detail(format!("not well-formed XML: {e}"))
-    })
+    })?;
+    // urdf-rs reads the text again with a recursive parser, which a deep enough nesting
+    // sends past the end of the stack; no robot file nests more than a few levels.
+    // Counting at most MAX_XML_DEPTH + 1 ancestors per element keeps this linear.
+    let too_deep = doc.descendants().find(|n| {
+        n.is_element()
+            && n.ancestors().filter(Node::is_element).take(MAX_XML_DEPTH + 1).count()
+                > MAX_XML_DEPTH
+    });
+    if let Some(node) = too_deep {
+        return Err(ModelError::new(ErrorKind::TooLarge)
+            .with_file(source)
+            .with_line(line_of(node))
+            .with_detail(format!(
+                "its elements nest more than {MAX_XML_DEPTH} levels deep, the limit"
+            )));
+    }
+    Ok(doc)
 }
 
 /// The 1-based line where `node` starts.

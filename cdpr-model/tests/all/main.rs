@@ -7,6 +7,7 @@ mod corpus;
 mod dispatch;
 mod dynamics;
 mod formats;
+mod parsers_proptest;
 mod presets;
 mod proptests;
 mod wrench_matrix_fd;

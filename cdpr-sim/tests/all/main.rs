@@ -11,5 +11,6 @@ mod limits_proptest;
 mod log;
 mod plant;
 mod scenario;
+mod scenario_proptest;
 mod stall;
 mod truth;

@@ -19,7 +19,7 @@ fn parse(text: &str) -> Result<Scenario, String> {
 }
 
 /// The module docs' example, kept in sync by hand: it must parse.
-const DOC_EXAMPLE: &str = r#"
+pub(crate) const DOC_EXAMPLE: &str = r#"
 format = 1
 name = "my-path"
 tension_min = 100.0
