@@ -186,7 +186,13 @@ impl fmt::Display for ModelError {
             write!(f, ", field `{field}`")?;
         }
         if let Some(value) = c.value {
-            write!(f, ", value {value}")?;
+            // 1e308 as such, not as 309 digits.
+            let magnitude = value.abs();
+            if magnitude >= 1e15 || (magnitude != 0.0 && magnitude < 1e-6) {
+                write!(f, ", value {value:e}")?;
+            } else {
+                write!(f, ", value {value}")?;
+            }
         }
         if let Some(detail) = &c.detail {
             write!(f, ": {detail}")?;

@@ -117,7 +117,7 @@ fn billion_laughs_is_refused() {
         "laughs.wcrfx",
         &format!("<!DOCTYPE r [{dtd}]>{}", body.replace("<models", "<models a=\"&l9;\"")),
     );
-    expect(&["model", "validate", &path], 2, &["input too large", "3000000000 bytes"]);
+    expect(&["model", "validate", &path], 2, &["input too large", "(`&l9;` alone to"]);
 }
 
 #[test]
@@ -301,5 +301,18 @@ fn the_wrench_count_is_named_once() {
         ],
         2,
         &["expected 6 values (fx,fy,fz,mx,my,mz) or 3 (the robot's own wrench), got 2"],
+    );
+}
+
+#[test]
+fn deeply_nested_xml_is_refused() {
+    let text = std::fs::read_to_string(fixture("box.urdf")).unwrap();
+    let depth = 100_000;
+    let nested = format!("{}{}</robot>", "<a>".repeat(depth), "</a>".repeat(depth));
+    let path = write("deep.urdf", &text.replace("</robot>", &nested));
+    expect(
+        &["model", "validate", &path],
+        2,
+        &[&path, "input too large", "nest more than 64 levels"],
     );
 }

@@ -45,7 +45,23 @@ fn references(text: &str) -> impl Iterator<Item = &str> {
 /// anything).
 fn entity_declarations(text: &str) -> Option<(Vec<(&str, &str)>, usize)> {
     let bytes = text.as_bytes();
-    let mut pos = text.find("<!DOCTYPE")? + "<!DOCTYPE".len();
+    // The DTD comes before the root element, after the XML declaration, comments and
+    // processing instructions (a `<!DOCTYPE` inside a comment is no DTD).
+    let mut pos = text.len() - text.trim_start_matches('\u{feff}').len();
+    loop {
+        pos += text[pos..].len() - text[pos..].trim_start().len();
+        let rest = &text[pos..];
+        if rest.starts_with("<?") {
+            pos += rest.find("?>")? + 2;
+        } else if rest.starts_with("<!--") {
+            pos += rest.find("-->")? + 3;
+        } else if rest.starts_with("<!DOCTYPE") {
+            break;
+        } else {
+            return None;
+        }
+    }
+    pos += "<!DOCTYPE".len();
     // The doctype's name and external id, to its internal subset `[` (quoted literals
     // may hold brackets).
     loop {
@@ -317,6 +333,13 @@ mod tests {
     }
 
     #[test]
+    fn a_doctype_in_a_comment_does_not_hide_the_real_one() {
+        let text = "<?xml version='1.0'?>\n<!-- <!DOCTYPE x> -->\n<?pi [?>\n\
+                    <!DOCTYPE r [<!ENTITY e 'xyz'>]><r>&e;&e;</r>";
+        assert_eq!(entity_expansion(text).bytes, 6);
+    }
+
+    #[test]
     fn loops_are_bounded() {
         let text = "<!DOCTYPE r [<!ENTITY a '&b;'><!ENTITY b '&a;'>]><r>&a;</r>";
         assert!(entity_expansion(text).bytes < 100);
@@ -330,6 +353,7 @@ mod tests {
             "<!DOCTYPE r SYSTEM '[x]'><r/>",
             "<!DOCTYPE r [<!ENTITY a 'x'",
             "<!DOCTYPE",
+            "<r/><!DOCTYPE r [<!ENTITY a 'x'>]>",
         ] {
             assert_eq!(entity_expansion(text), Expansion::default(), "{text}");
         }
