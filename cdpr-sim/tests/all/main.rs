@@ -12,5 +12,6 @@ mod log;
 mod plant;
 mod safe_stop;
 mod scenario;
+mod scenario_proptest;
 mod stall;
 mod truth;
