@@ -61,6 +61,12 @@ const WRONG_SIGN: [f64; 4] = {
     t
 };
 
+/// Relative size, against the magnitudes it is summed from, below which a
+/// combination of the rows of `A` counts as zero: the rank test of
+/// [`Core::restore_rank`] and of phase 1's basis repair, invariant under the
+/// scaling of rows and columns.
+pub(crate) const RANK_TOLERANCE: f64 = 1e-9;
+
 /// Length of the working-set history used to detect cycling of the
 /// primal-dual active set.
 const HISTORY: usize = 32;
@@ -153,6 +159,15 @@ pub(crate) struct Core {
     scratch: Vec<f64>,
     pub(crate) state: Vec<BoundState>,
     lock: Vec<u32>,
+    /// `released[i] == lock_gen`: variable `i` was freed at its bound by
+    /// [`Core::restore_rank`] since the last strict decrease, and a step
+    /// onto that bound is noise (see there) that does not block it.
+    released: Vec<u32>,
+    /// The `lock_gen` of the last release (skips the check otherwise).
+    any_released: u32,
+    /// Whether the last step was taken at a vertex (`f = p`): the correction of
+    /// a rounding-level residual, which never blocks (see `ratio_test`).
+    vertex_step: bool,
     lock_gen: u32,
     // Equality part.
     pub(crate) y: Vec<f64>,
@@ -194,6 +209,9 @@ impl Core {
             scratch: vec![0.0; cap_n],
             state: vec![BoundState::Free; cap_n],
             lock: vec![0; cap_n],
+            released: vec![0; cap_n],
+            any_released: 0,
+            vertex_step: false,
             lock_gen: 1,
             y: vec![0.0; cap_p],
             r: vec![0.0; cap_p],
@@ -287,7 +305,7 @@ impl Core {
         let p = b.len();
         validate::capacity("n", n, self.cap_n)?;
         validate::capacity("p", p, self.cap_p)?;
-        if p > 0 && p >= n {
+        if p > n {
             return Err(QpError::TooManyEqualities { p, n });
         }
         self.load_h(h, n)?;
@@ -474,6 +492,26 @@ impl Core {
             self.fresh = false;
             return Ok(());
         }
+        // A working set whose A_F has lost rank gets a bound released (at most p times,
+        // each one raising the rank), not an error: see `restore_rank`.
+        let mut attempts = 0;
+        loop {
+            match self.range_space_step() {
+                Err(QpError::RankDeficient { row }) if attempts < p => {
+                    attempts += 1;
+                    self.restore_rank(row)?;
+                }
+                other => return other,
+            }
+        }
+    }
+
+    /// The range-space step of [`Core::compute_step`] for `p > 0`; fails with
+    /// [`QpError::RankDeficient`] (the row of the failed Schur pivot) when `A_F` does
+    /// not have full row rank.
+    fn range_space_step(&mut self) -> Result<(), QpError> {
+        let f = self.factor.dim();
+        let p = self.p;
         let (ldm, ldp) = (self.cap_n, self.cap_p);
         // u = L^{-1} g_F ; M = L^{-1} A_F^T
         if !self.factor.take_forward_rhs(&mut self.u[..f]) {
@@ -505,13 +543,31 @@ impl Core {
         }
         solve_lower_in_place(&self.schur, p, ldp, &mut self.y);
         solve_upper_in_place(&self.schur, p, ldp, &mut self.y);
-        // step = L^{-T} (M y - u)
+        // step = L^{-T} (M y - u). At a vertex (f = p, A_F square and nonsingular)
+        // no direction keeps A x = b, and the step is exactly the correction of the
+        // residual, A_F^{-1} r = L^{-T} M S^{-1} r: computed so, it is free of the
+        // rounding noise that projecting the gradient out would leave (a noise that
+        // could block at a bound and drop a column the equalities need).
+        let vertex = f == p;
+        self.vertex_step = vertex;
+        let coef = &mut self.scratch[..p];
+        if vertex {
+            coef.copy_from_slice(&self.r[..p]);
+            solve_lower_in_place(&self.schur, p, ldp, coef);
+            solve_upper_in_place(&self.schur, p, ldp, coef);
+        } else {
+            coef.copy_from_slice(&self.y[..p]);
+        }
         let st = &mut self.step[..f];
-        for (t, uk) in st.iter_mut().zip(&self.u[..f]) {
-            *t = -uk;
+        if vertex {
+            st.fill(0.0);
+        } else {
+            for (t, uk) in st.iter_mut().zip(&self.u[..f]) {
+                *t = -uk;
+            }
         }
         for c in 0..p {
-            let yc = self.y[c];
+            let yc = coef[c];
             for (t, mk) in st.iter_mut().zip(&self.m[c * ldm..c * ldm + f]) {
                 *t += mk * yc;
             }
@@ -519,6 +575,78 @@ impl Core {
         self.factor.solve_lt_in_place(st);
         self.fresh = false;
         Ok(())
+    }
+
+    /// Releases one bound so that `A_F` regains the rank it lost at `row`.
+    ///
+    /// A working set can lose rank although `A` has full rank: a blocking step
+    /// that is only rounding noise (at a degenerate vertex), or a warm start,
+    /// leaves fewer independent free columns than equalities. Row `row` of
+    /// `A_F` is then a combination of the rows before it: `v^T A_F = 0` for
+    /// `v = [-c; 1]`, `c = S_11^{-1} s` from the leading block of the Schur
+    /// complement `S = A_F H_FF^{-1} A_F^T` and its row `s`. The bound variable
+    /// whose column has the largest component along `v`, relative to the sum of
+    /// the magnitudes it is made of (so that neither row nor column scaling
+    /// changes the choice), is freed at its bound: `x` does not move, the free
+    /// columns now span that direction, and the rank rises by one. In exact
+    /// arithmetic that variable cannot block the next step (its step component
+    /// would make its column a combination of the others). When no bound
+    /// column has such a component, the rows of `A` themselves are dependent,
+    /// and that is [`QpError::RankDeficient`].
+    fn restore_rank(&mut self, row: usize) -> Result<(), QpError> {
+        let f = self.factor.dim();
+        let (n, p) = (self.n, self.p);
+        let (ldm, ldp) = (self.cap_n, self.cap_p);
+        let k = row.min(p - 1);
+        // The leading (k + 1) x (k + 1) block of S, lower triangle.
+        for c in 0..=k {
+            let mc = &self.m[c * ldm..c * ldm + f];
+            for r in c..=k {
+                let mr = &self.m[r * ldm..r * ldm + f];
+                self.schur[c * ldp + r] = dot(mc, mr);
+            }
+        }
+        // Factor the first k columns, carrying row k: it becomes L_11^{-1} s.
+        let v = &mut self.u[..k + 1];
+        if k > 0 {
+            if cholesky_mapped(self.settings.simd, &mut self.schur, k + 1, k, ldp, |i| i, None)
+                .is_err()
+            {
+                return Err(QpError::RankDeficient { row });
+            }
+            for c in 0..k {
+                v[c] = self.schur[c * ldp + k];
+            }
+            solve_upper_in_place(&self.schur, k, ldp, v);
+            for t in &mut v[..k] {
+                *t = -*t;
+            }
+        }
+        v[k] = 1.0;
+        let mut best: Option<(usize, f64)> = None;
+        for j in 0..n {
+            if !matches!(self.state[j], BoundState::Lower | BoundState::Upper) {
+                continue;
+            }
+            let col = &self.a[j * p..j * p + k + 1];
+            let (mut t, mut size) = (0.0, 0.0);
+            for (vr, arj) in v.iter().zip(col) {
+                t += vr * arj;
+                size += (vr * arj).abs();
+            }
+            let rel = if size > 0.0 { t.abs() / size } else { 0.0 };
+            if rel > RANK_TOLERANCE && best.is_none_or(|(_, b)| rel > b) {
+                best = Some((j, rel));
+            }
+        }
+        match best {
+            Some((j, _)) => {
+                self.released[j] = self.lock_gen;
+                self.any_released = self.lock_gen;
+                self.drop_bound(j)
+            }
+            None => Err(QpError::RankDeficient { row }),
+        }
     }
 
     /// Longest step in `[0, 1]` that keeps the free variables inside their
@@ -542,11 +670,37 @@ impl Core {
         let n = self.n;
         let (x, lo, hi) = (&self.x[..n], &self.lo[..n], &self.hi[..n]);
         let f = self.factor.dim();
+        // At a vertex the step only corrects the residual of A x = b, left by
+        // rounding: the point it heads for may lie a few ulps outside a bound, and
+        // then the clamp below keeps the bound instead of dropping the column.
+        if self.p > 0 && self.vertex_step {
+            return (1.0, None);
+        }
+        let tk = self.tol_k();
         let (order, step, t) = (self.factor.order(), &self.step[..f], &mut self.scratch[..f]);
+        // With equalities, a step component within the rounding error of the
+        // iterate or of the step does not block: where the exact step is 0 (a
+        // degenerate direction), letting its noise hit a bound would drop a
+        // column that the equalities may need. The clamp after the step puts such a component back
+        // on its bound, and the refreshed residual corrects the rest. Without
+        // equalities the floor is 0, which changes nothing.
+        let floor = if self.p > 0 { tk * (max_abs(x) + max_abs(step)) } else { 0.0 };
+        // A variable released by `restore_rank` whose step heads onto the
+        // bound it sits at: noise, as a rank-restoring column has no step in
+        // exact arithmetic; blocking it would undo the release and cycle.
+        let generation = self.lock_gen;
+        let released = &self.released[..n];
+        let check_released = self.any_released == generation;
+        let held = |i: usize, pk: f64| {
+            check_released
+                && released[i] == generation
+                && ((pk < 0.0 && x[i] == lo[i]) || (pk > 0.0 && x[i] == hi[i]))
+        };
         let mut short = false;
         for (&i, &pk) in order.iter().zip(step) {
             let (to_lo, to_hi) = (lo[i] - x[i], hi[i] - x[i]);
-            short |= ((pk < 0.0) & (to_lo > pk)) | ((pk > 0.0) & (to_hi < pk));
+            short |=
+                (((pk < -floor) & (to_lo > pk)) | ((pk > floor) & (to_hi < pk))) && !held(i, pk);
         }
         if !short {
             return (1.0, None);
@@ -557,7 +711,7 @@ impl Core {
             let len = if len_lo > len_hi { len_lo } else { len_hi };
             // A zero step never blocks; rounding may put x a hair outside
             // its bound, which reads as 0.
-            let blocks = (pk < 0.0) | (pk > 0.0);
+            let blocks = ((pk < -floor) | (pk > floor)) && !held(i, pk);
             *tk = if !blocks {
                 f64::INFINITY
             } else if len > 0.0 {

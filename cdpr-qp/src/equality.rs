@@ -14,9 +14,24 @@
 //! the box solver. A null-space method would need a second factorisation
 //! (of `Z^T H Z`) whose updates change with every bound, and Goldfarb-Idnani
 //! would need the factor of the whole `H` even when most variables sit at a
-//! bound. Adding a blocking bound never makes `A_F` rank deficient (the step
-//! that hits it has a nonzero component there), so `S` stays positive
-//! definite throughout phase 2.
+//! bound.
+//!
+//! In exact arithmetic adding a blocking bound never makes `A_F` rank
+//! deficient (the step that hits it has a nonzero component there). In
+//! floating point it can, where the exact step component is zero and only its
+//! rounding noise hits the bound: at the degenerate vertices that symmetric
+//! poses of cable robots give phase 1, or with rows of `A` of very different
+//! scales. Three rules keep the working set independent and the answer exact:
+//! at a vertex (`f = p`) the step is computed as the pure residual correction
+//! `A_F^{-1} r` and never blocks; a step component within the rounding error
+//! of the iterate and of the step does not block; and a working set that has
+//! lost rank anyway (a warm start, say) gets a bound released, the one whose
+//! column restores the missing direction, by a test relative to the
+//! magnitudes it sums (so that no scaling of rows or columns changes it).
+//! Only when no bound can restore the rank are the rows of `A` dependent, and
+//! that is [`QpError::RankDeficient`]. With `p = n` the equalities fix the
+//! point: phase 1 finds it (or proves it outside the bounds) and phase 2
+//! confirms it.
 
 use crate::core::Core;
 use crate::factor::NONE;
@@ -27,7 +42,7 @@ use crate::{QpError, QpSolver};
 /// Dense QP with bounds and linear equalities:
 /// `min 1/2 x^T H x + d^T x` s.t. `A x = b`, `lo <= x <= hi`.
 ///
-/// `A` is `p x n` column-major (leading dimension `p`), `p = b.len() < n`.
+/// `A` is `p x n` column-major (leading dimension `p`), `p = b.len() <= n`.
 ///
 /// ```
 /// use cdpr_qp::{EqualityQp, QpSolver, Status, WarmStart};

@@ -91,8 +91,8 @@ pub enum QpError {
         /// A row of `A` found dependent on the others.
         row: usize,
     },
-    /// There must be fewer equalities than variables (`p < n`).
-    #[error("p = {p} equalities need p < n = {n}")]
+    /// There must be no more equalities than variables (`p <= n`).
+    #[error("p = {p} equalities need p <= n = {n}")]
     TooManyEqualities {
         /// Number of equalities.
         p: usize,

@@ -538,19 +538,23 @@ impl Phase1 {
                 if self.pos[j] != NONE || lo[j] == hi[j] {
                     continue;
                 }
+                // Row r of B^{-1} against the column, relative to the magnitudes
+                // summed: invariant under the scaling of rows (moments against
+                // forces) and of columns, unlike a test against max |a_j|.
                 let col = &a[j * p..j * p + p];
-                let mut s = 0.0;
+                let (mut s, mut size) = (0.0, 0.0);
                 for c in 0..p {
-                    s += self.binv[c * ld + r] * col[c];
+                    let t = self.binv[c * ld + r] * col[c];
+                    s += t;
+                    size += t.abs();
                 }
-                let anorm = col.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                let s = s.abs() / anorm.max(f64::MIN_POSITIVE);
+                let s = if size > 0.0 { s.abs() / size } else { 0.0 };
                 if s > best {
                     best = s;
                     enter = j;
                 }
             }
-            if enter == NONE || best < 1e-9 {
+            if enter == NONE || best <= crate::core::RANK_TOLERANCE {
                 return Err(v - n);
             }
             self.ftran(a, enter);

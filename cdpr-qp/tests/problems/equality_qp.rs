@@ -96,10 +96,10 @@ fn infeasible_tension_is_a_status() {
 
 #[test]
 fn equality_errors() {
-    let mut qp = EqualityQp::new(3, 3);
+    let mut qp = EqualityQp::new(3, 4);
     let h = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
-    let e = qp.solve(&h, &[0.0; 3], &[1.0; 9], &[1.0; 3], &[0.0; 3], &[1.0; 3], WarmStart::Cold);
-    assert!(matches!(e, Err(QpError::TooManyEqualities { p: 3, n: 3 })));
+    let e = qp.solve(&h, &[0.0; 3], &[1.0; 12], &[1.0; 4], &[0.0; 3], &[1.0; 3], WarmStart::Cold);
+    assert!(matches!(e, Err(QpError::TooManyEqualities { p: 4, n: 3 })));
     let e = qp.solve(&h, &[0.0; 3], &[1.0; 5], &[1.0; 2], &[0.0; 3], &[1.0; 3], WarmStart::Cold);
     assert!(matches!(e, Err(QpError::Dimension { field: "a", expected: 6, got: 5 })));
     // Two identical rows: rank deficient.

@@ -10,4 +10,5 @@ mod alloc;
 mod box_qp;
 mod equality_qp;
 mod feasibility;
+mod geometry;
 mod pdas;
