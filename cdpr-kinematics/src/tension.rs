@@ -8,8 +8,9 @@
 //! tensions, whether they are feasible, the equilibrium residual `|W tau + w|_2` and a
 //! [`TdStatus`]. The returned tensions are **always within the limits**: when a method's
 //! own answer leaves them, it is clamped into the box (and the residual then shows the
-//! wrench that is lost), and [`TdResult::limit_violation`] tells by how much the method
-//! missed.
+//! wrench that is lost), [`TdResult::limit_violation`] tells by how much the method
+//! missed and at which cable ([`TdResult::violating_cable`]), and
+//! [`TdResult::raw_tensions`] keeps the method's own, unclamped answer.
 //!
 //! # Methods ([`TdMethod`])
 //!
@@ -52,7 +53,9 @@
 //!   manipulators", ICRA 2008, pp. 3869-3874): for two degrees of redundancy (m = n + 2)
 //!   the solution set is a convex polygon in the 2-D null space of W; the answer is its
 //!   **area centroid** (not the mean of its vertices), computed by clipping the plane
-//!   with the 2m limit half-planes and the shoelace formula. Other redundancies give
+//!   with the 2m limit half-planes (the exact limits; widened by the limit tolerance only
+//!   when the set is empty without, a point or a segment lost to rounding) and the
+//!   shoelace formula, to rounding level. Other redundancies give
 //!   [`KinematicsError::Unsupported`].
 //!
 //! ```
@@ -187,6 +190,15 @@ where
     /// By how much the method's own answer left the limits before clamping (N; 0 when
     /// it stayed within).
     pub limit_violation: f64,
+    /// The method's own answer before clamping ([`GenericTdResult::tensions`] are these
+    /// clamped into the limits): the closed forms' tensions however far outside the
+    /// limits they lie, with m = n the unique solution `W^-1 (-w)`; for the QP, the
+    /// tensions it returns (its optimum, or when infeasible the ones in the limits that
+    /// come closest to equilibrium).
+    pub raw_tensions: CableVector<M>,
+    /// The cable whose limit [`GenericTdResult::raw_tensions`] leaves by the most
+    /// (`limit_violation`), or `None` when they are within the limits.
+    pub violating_cable: Option<usize>,
     /// For [`TdStatus::Infeasible`] from the QP: a Farkas certificate `y` with
     /// `y^T (-w) > max { y^T W tau : tau_min <= tau <= tau_max }`.
     pub certificate: Option<SVector<f64, N>>,
@@ -291,6 +303,9 @@ where
     DefaultAllocator: Allocator<M>,
 {
     tensions: CableVector<M>,
+    /// The unclamped answer when it is not `tensions` (m = n out of the limits, where
+    /// `tensions` are those of the box fallback).
+    unclamped: Option<CableVector<M>>,
     status: Option<TdStatus>,
     certificate: Option<SVector<f64, N>>,
     iterations: usize,
@@ -301,10 +316,10 @@ where
     DefaultAllocator: Allocator<M>,
 {
     fn new(tensions: CableVector<M>, iterations: usize) -> Self {
-        Raw { tensions, status: None, certificate: None, iterations }
+        Raw { tensions, unclamped: None, status: None, certificate: None, iterations }
     }
     fn with_status(tensions: CableVector<M>, status: TdStatus, iterations: usize) -> Self {
-        Raw { tensions, status: Some(status), certificate: None, iterations }
+        Raw { tensions, unclamped: None, status: Some(status), certificate: None, iterations }
     }
 }
 
@@ -468,7 +483,8 @@ where
         lo: &CableVector<M>,
         hi: &CableVector<M>,
     ) -> GenericTdResult<N, M> {
-        let limit_violation = violation(&raw.tensions, lo, hi);
+        let raw_tensions = raw.unclamped.unwrap_or_else(|| raw.tensions.clone());
+        let (limit_violation, violating_cable) = worst_violation(&raw_tensions, lo, hi);
         let tensions =
             raw.tensions.zip_zip_map(lo, hi, |t, l, h| if t.is_nan() { l } else { t.clamp(l, h) });
         let residual = (wm * &tensions + w).norm();
@@ -489,6 +505,8 @@ where
             status,
             method: self.method,
             limit_violation,
+            raw_tensions,
+            violating_cable,
             certificate: raw.certificate,
             iterations: raw.iterations,
         }
@@ -573,6 +591,7 @@ where
                 let closest = self.closest_in_limits(w, wm, lo, hi, &weights, &reference)?;
                 Ok(Raw {
                     tensions: closest,
+                    unclamped: None,
                     status: Some(TdStatus::Infeasible),
                     certificate: Some(y),
                     iterations,
@@ -620,6 +639,7 @@ where
                 let closest = self.closest_in_limits(w, wm, lo, hi, weights, reference)?;
                 Ok(Raw {
                     tensions: closest,
+                    unclamped: Some(tensions),
                     status: Some(TdStatus::Infeasible),
                     certificate: Some(certificate),
                     iterations: 1,
@@ -719,30 +739,39 @@ where
         let z1 = qr.q_column(N + 1);
         // Every feasible point is within |tau - tau_m| <= |hi - lo| / 2 of the middle.
         let half = 1.0 + norm(&(hi - lo)) + norm(&(&particular - &mid));
-        self.polygon.clear();
-        self.polygon.extend_from_slice(&[
-            [-half, -half],
-            [half, -half],
-            [half, half],
-            [-half, half],
-        ]);
+        // The exact limits first: a slack widens every edge and moves the centroid by
+        // about as much (6e-6 N on HRPCable with the default tolerance). Only a set that
+        // is empty without it (a point or a segment, lost to rounding) is clipped again
+        // with the limit tolerance.
         let slack = self.settings.limit_tolerance * (1.0 + hi.amax());
-        for i in 0..particular.len() {
-            let a = [z0[i], z1[i]];
-            // a . lambda <= hi_i - p_i  and  -a . lambda <= p_i - lo_i
-            clip(&mut self.polygon, &mut self.clipped, a, hi[i] - particular[i] + slack);
-            clip(
-                &mut self.polygon,
-                &mut self.clipped,
-                [-a[0], -a[1]],
-                particular[i] - lo[i] + slack,
-            );
-            if self.polygon.is_empty() {
-                return Raw::with_status(particular, TdStatus::Infeasible, 1);
+        for widen in [0.0, slack] {
+            self.polygon.clear();
+            self.polygon.extend_from_slice(&[
+                [-half, -half],
+                [half, -half],
+                [half, half],
+                [-half, half],
+            ]);
+            for i in 0..particular.len() {
+                let a = [z0[i], z1[i]];
+                // a . lambda <= hi_i - p_i  and  -a . lambda <= p_i - lo_i
+                clip(&mut self.polygon, &mut self.clipped, a, hi[i] - particular[i] + widen);
+                clip(
+                    &mut self.polygon,
+                    &mut self.clipped,
+                    [-a[0], -a[1]],
+                    particular[i] - lo[i] + widen,
+                );
+                if self.polygon.is_empty() {
+                    break;
+                }
+            }
+            if !self.polygon.is_empty() {
+                let c = area_centroid(&self.polygon);
+                return Raw::new(particular + z0 * c[0] + z1 * c[1], 1);
             }
         }
-        let c = area_centroid(&self.polygon);
-        Raw::new(particular + z0 * c[0] + z1 * c[1], 1)
+        Raw::with_status(particular, TdStatus::Infeasible, 1)
     }
 }
 
@@ -771,6 +800,26 @@ where
         }
     }
     Ok(())
+}
+
+/// The largest amount by which `tau` leaves `[lo, hi]` and the cable that does (0 and
+/// `None` inside; infinite for NaN).
+fn worst_violation<M: Dim>(
+    tau: &CableVector<M>,
+    lo: &CableVector<M>,
+    hi: &CableVector<M>,
+) -> (f64, Option<usize>)
+where
+    DefaultAllocator: Allocator<M>,
+{
+    let mut worst = (0.0_f64, None);
+    for i in 0..tau.len() {
+        let v = if tau[i].is_nan() { f64::INFINITY } else { (lo[i] - tau[i]).max(tau[i] - hi[i]) };
+        if v > worst.0 {
+            worst = (v, Some(i));
+        }
+    }
+    worst
 }
 
 /// The largest amount by which `tau` leaves `[lo, hi]` (0 inside; infinite for NaN).

@@ -103,6 +103,8 @@ fn closed_form_matches_its_formula() {
         let clamped = formula.zip_zip_map(&lo, &hi, |t, l, h| t.clamp(l, h));
         assert!((r.tensions - clamped).amax() < 1e-9, "{} vs {}", r.tensions, clamped);
         assert!((r.limit_violation - violation(&formula, &lo, &hi)).abs() < 1e-9);
+        // The unclamped answer is the formula itself, outside the limits or not.
+        assert!((r.raw_tensions - formula).amax() < 1e-9, "{} vs {}", r.raw_tensions, formula);
         if violation(&formula, &lo, &hi) == 0.0 {
             inside += 1;
             assert!(r.feasible);
@@ -330,12 +332,7 @@ fn barycentric_is_the_area_centroid_of_the_solution_polygon() {
         match brute_force_centroid(&wm, &w, &lo, &hi) {
             Some((centroid, vertex_mean)) => {
                 assert!(r.feasible, "{r:?}");
-                assert!(
-                    (r.tensions - centroid).amax() < 1e-6 * (1.0 + hi.amax()),
-                    "{} vs {}",
-                    r.tensions,
-                    centroid
-                );
+                assert!((r.tensions - centroid).amax() < 2e-11, "{} vs {}", r.tensions, centroid);
                 checked += 1;
                 centroid_differs_from_mean += ((centroid - vertex_mean).amax() > 1e-3) as usize;
             }
@@ -612,6 +609,20 @@ fn check_square<const N: usize>(model: cdpr_model::RobotModel, x: SVector<f64, N
         let r = td.distribute(&w, &wm, lo, &hi_low).unwrap();
         assert!(!r.feasible, "{method}");
         assert!(violation(&r.tensions, lo, &hi_low) == 0.0, "{method}: clamped into the limits");
+        // The report: the unclamped solution, the cable that leaves its limits, by 1 N.
+        let heaviest = truth.argmax().0;
+        assert_eq!(r.violating_cable, Some(heaviest), "{method}");
+        assert!(
+            (r.limit_violation - 1.0).abs() < 1e-9 * truth.amax(),
+            "{method}: {}",
+            r.limit_violation
+        );
+        for i in 0..N {
+            assert!(
+                (r.raw_tensions[i] - truth[i]).abs() <= 1e-9 * truth.amax(),
+                "{method} raw {i}"
+            );
+        }
         if method == TdMethod::Qp {
             assert_eq!(r.status, TdStatus::Infeasible);
             // y^T (-w) > max { y^T W tau : lo <= tau <= hi }, evaluated here.
