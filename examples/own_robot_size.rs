@@ -45,11 +45,9 @@ const ANCHOR_OFFSET: f64 = 0.25;
 const PLATFORM: [f64; 3] = [0.25, 0.25, 0.15];
 /// Tension limits of every cable (N).
 const TENSIONS: (f64, f64) = (50.0, 800.0);
-/// The home pose: a little below the middle of the frame and off its vertical axis, R = I.
-/// (Off the axis because on it, where the robot is symmetric, the QP of `cdpr-qp` behind
-/// the tension distribution can stop its phase 1 on a degenerate basis and report `W` as
-/// rank deficient although it is not; generic poses are not affected.)
-pub const HOME: [f64; 6] = [0.1, -0.05, 1.2, 0.0, 0.0, 0.0];
+/// The home pose: on the frame's vertical axis a little below its middle, R = I, where
+/// the robot is symmetric (a degenerate vertex for the QP's phase 1, which it solves).
+pub const HOME: [f64; 6] = [0.0, 0.0, 1.2, 0.0, 0.0, 0.0];
 /// How long the hover lasts (s).
 pub const HOVER: f64 = 5.0;
 

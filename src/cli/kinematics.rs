@@ -6,8 +6,11 @@
 //! * `ik`: `{"lengths": [..]}`;
 //! * `wrench-matrix`: `{"W": [[..], ..]}`, n rows of m;
 //! * `fk`: `{"pose": [..], "iterations": k, "residual": r, "converged": b}`;
-//! * `td`: `{"tensions": [..], "feasible": b, "residual": r}`; without `--wrench` the
-//!   external wrench is the platform's gravity wrench.
+//! * `td`: `{"tensions": [..], "feasible": b, "residual": r, "raw_tensions": [..]}`;
+//!   `tensions` are within the limits, `raw_tensions` are the method's own answer before
+//!   clamping (how far outside the limits a closed form lies; with m = n the unique
+//!   `W^-1 (-w)`). Without `--wrench` the external wrench is the platform's gravity
+//!   wrench.
 //!
 //! Bad input is a [`CliError`] naming the flag (exit code 2); an answer such as
 //! "infeasible" or "not converged" is not.
@@ -388,5 +391,6 @@ fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> CliResult<Valu
         "tensions": vector(&r.tensions),
         "feasible": r.feasible,
         "residual": r.residual,
+        "raw_tensions": vector(&r.raw_tensions),
     }))
 }

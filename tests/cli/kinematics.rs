@@ -125,7 +125,7 @@ fn td_gives_tensions_and_says_infeasible_without_failing() {
             "400",
         ])
         .unwrap();
-        assert_eq!(out.as_object().unwrap().len(), 3);
+        assert_eq!(out.as_object().unwrap().len(), 4);
         assert_eq!(out["feasible"], Value::Bool(true), "{method}");
         let tau = numbers(&out["tensions"]);
         assert_eq!(tau.len(), 8);
@@ -500,4 +500,131 @@ fn as_many_cables_as_degrees_of_freedom() {
     let err = td("barycentric", "1000").unwrap_err();
     assert!(err.contains("barycentric") && err.contains("n = 6, m = 6"), "{err}");
     std::fs::remove_file(file).ok();
+}
+
+/// The 8-cable robot of issue 16: a 4 m x 4 m x 3 m frame, a platform whose attachment
+/// points span 12 cm, each cable from a frame corner to the platform corner across.
+fn small_platform_robot() -> cdpr_model::RobotModel {
+    use cdpr_model::{Cable, CableProperties, MotionPattern, Platform, RobotModel, Winch};
+    use nalgebra::{Matrix3, Vector3};
+    let mut cables = Vec::new();
+    for (z, side) in [(3.0, 1.0), (0.0, -1.0)] {
+        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let anchor = Vector3::new(sx * 1.75, sy * 2.0, z);
+            let attachment = Vector3::new(sx * 0.06, -sy * 0.06, side * 0.06);
+            cables.push(Cable::new(anchor, attachment, 50.0, 800.0));
+        }
+    }
+    RobotModel {
+        name: "small platform".into(),
+        motion_pattern: MotionPattern::Spatial,
+        cables,
+        winch: Winch::default(),
+        cable_properties: CableProperties::default(),
+        platform: Platform {
+            mass: 15.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::from_diagonal(&Vector3::new(0.5, 0.5, 0.6)),
+            shape: None,
+        },
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        defaulted: Vec::new(),
+    }
+}
+
+#[test]
+fn td_qp_is_exact_on_a_small_platform_at_a_symmetric_pose() {
+    // Issue 16: `cdpr td --method qp` said infeasible here ("A is rank deficient (row 4
+    // is dependent)") although W has full rank. By the robot's symmetry the optimum has
+    // one tension t_top for the upper cables and one t_bot for the lower ones; it is the
+    // point nearest (mid, mid) on the line 4 (t_top a + t_bot b) = m g, with a and b the
+    // vertical components of their unit vectors, worked out here from the geometry.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_small_platform");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("small8.toml");
+    cdpr_model::io::save(&small_platform_robot(), &path).unwrap();
+    let robot = path.to_str().unwrap();
+    let unit_z = |anchor: [f64; 3], point: [f64; 3]| {
+        let d = [anchor[0] - point[0], anchor[1] - point[1], anchor[2] - point[2]];
+        d[2] / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+    };
+    let a = unit_z([-1.75, -2.0, 3.0], [-0.06, 0.06, 1.2 + 0.06]);
+    let b = unit_z([-1.75, -2.0, 0.0], [-0.06, 0.06, 1.2 - 0.06]);
+    let (mid, weight) = (425.0, 15.0 * 9.81);
+    let lambda = (weight / 4.0 - mid * (a + b)) / (a * a + b * b);
+    let (top, bottom) = (mid + lambda * a, mid + lambda * b);
+    for method in ["qp", "closed-form", "improved-closed-form", "barycentric"] {
+        let out = run(&[
+            "td",
+            "--robot",
+            robot,
+            "--pose",
+            "0,0,1.2,0,0,0",
+            "--method",
+            method,
+            "--tension-min",
+            "50",
+            "--tension-max",
+            "800",
+        ])
+        .unwrap();
+        assert_eq!(out["feasible"], Value::Bool(true), "{method}: {out}");
+        if method == "barycentric" {
+            continue; // the centroid of the polygon, not the least-distance point
+        }
+        let tau = numbers(&out["tensions"]);
+        let raw = numbers(&out["raw_tensions"]);
+        for i in 0..8 {
+            let want = if i < 4 { top } else { bottom };
+            assert!((tau[i] - want).abs() < 1e-9, "{method} cable {i}: {} vs {want}", tau[i]);
+            assert_eq!(raw[i], tau[i], "{method}: inside the limits, nothing clamped");
+        }
+    }
+    // `cdpr qp --input` on the same problem written out: min 1/2 |tau - mid|^2,
+    // W tau = -w, 50 <= tau <= 800, with W from `cdpr wrench-matrix`.
+    let wm = run(&["wrench-matrix", "--robot", robot, "--pose", "0,0,1.2,0,0,0"]).unwrap();
+    let h: Vec<Vec<f64>> =
+        (0..8).map(|i| (0..8).map(|j| if i == j { 1.0 } else { 0.0 }).collect()).collect();
+    let problem = serde_json::json!({
+        "H": h,
+        "d": vec![-mid; 8],
+        "lo": vec![50.0; 8],
+        "hi": vec![800.0; 8],
+        "A": wm["W"],
+        "b": [0.0, 0.0, weight, 0.0, 0.0, 0.0],
+    });
+    let file = dir.join("small8_qp.json");
+    std::fs::write(&file, problem.to_string()).unwrap();
+    let out = run(&["qp", "--input", file.to_str().unwrap()]).unwrap();
+    assert_eq!(out["status"], "optimal", "{out}");
+    let x = numbers(&out["x"]);
+    for i in 0..8 {
+        let want = if i < 4 { top } else { bottom };
+        assert!((x[i] - want).abs() < 1e-9, "qp --input cable {i}: {} vs {want}", x[i]);
+    }
+}
+
+#[test]
+fn td_reports_the_unclamped_closed_form() {
+    // Limits the closed form misses: `tensions` in the limits, `raw_tensions` outside.
+    let out = run(&[
+        "td",
+        "--robot",
+        "hrpcable",
+        "--pose",
+        "0,0,1,0,0,0",
+        "--method",
+        "closed-form",
+        "--tension-min",
+        "100",
+        "--tension-max",
+        "150",
+    ])
+    .unwrap();
+    let (tau, raw) = (numbers(&out["tensions"]), numbers(&out["raw_tensions"]));
+    assert!(tau.iter().all(|t| (100.0..=150.0).contains(t)));
+    assert!(raw.iter().any(|t| *t > 150.0), "{raw:?}");
+    for (t, r) in tau.iter().zip(&raw) {
+        assert_eq!(*t, r.clamp(100.0, 150.0));
+    }
 }

@@ -40,6 +40,13 @@ fn own_robot_size_steps_hold() {
     let weight = f.model.platform.mass * f.model.gravity;
     assert!((force + weight).norm() < 1e-8, "{force} against {weight}");
     assert!(moment.norm() < 1e-8, "{moment}");
+    // At the symmetric home pose the optimum is symmetric too: one tension for the eight
+    // upper cables, one for the eight lower ones.
+    assert_eq!(example::HOME[..2], [0.0, 0.0]);
+    for i in 0..16 {
+        let twin = if i < 8 { 0 } else { 8 };
+        assert!((f.tensions[i] - f.tensions[twin]).abs() < 1e-9, "cable {}", i + 1);
+    }
 
     // The workspace map: 7^3 positions; the volume is the count times the cell volume.
     assert_eq!(f.workspace.0, 343);
