@@ -166,3 +166,65 @@ fn unreachable_reference_gives_the_best_feasible_tensions() {
         }
     }
 }
+
+/// m = n (issue 16): a 6-cable robot has no redundancy, and the MPC still runs. Held at a
+/// pose, its commands settle on the only tensions in equilibrium, `W^-1 (-w)` (nalgebra's
+/// LU here), within the limits.
+#[test]
+fn six_cables_for_six_dof() {
+    use cdpr_model::{Cable, CableProperties, MotionPattern, Platform, RobotModel, Winch};
+    use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+    let at = |r: f64, deg: f64, z: f64| {
+        let a = f64::to_radians(deg);
+        Vector3::new(r * a.cos(), r * a.sin(), z)
+    };
+    let cables = (0..6)
+        .map(|i| {
+            let side = if i % 2 == 0 { -60.0 } else { 60.0 };
+            let anchor = at(1.5, 120.0 * (i / 2) as f64, 3.0);
+            Cable::new(anchor, at(0.3, 120.0 * (i / 2) as f64 + side, 0.0), 1.0, 1000.0)
+        })
+        .collect();
+    let model = RobotModel {
+        name: "octahedron".into(),
+        motion_pattern: MotionPattern::Spatial,
+        cables,
+        winch: Winch::default(),
+        cable_properties: CableProperties::default(),
+        platform: Platform {
+            mass: 10.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::from_diagonal(&Vector3::new(0.2, 0.2, 0.3)),
+            shape: None,
+        },
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        defaulted: Vec::new(),
+    };
+    let robot = Robot::<6, 6>::new(model).unwrap();
+    let x = pose(0.05, -0.03, 1.5);
+    let w = robot.gravity_wrench(&x);
+    let wm: SMatrix<f64, 6, 6> = robot.wrench_matrix(&x);
+    let truth = wm.lu().solve(&(-w)).unwrap();
+    assert!(truth.iter().all(|t| (20.0..=900.0).contains(t)), "a pose well inside: {truth}");
+    let mut mpc = Mpc::new(robot.clone(), MpcSettings::paper()).unwrap();
+    let dt = mpc.period();
+    let mut tau = SVector::<f64, 6>::repeat(50.0);
+    for i in 0..300 {
+        let time = i as f64 * dt;
+        let window: Vec<_> = (1..=mpc.reference_len())
+            .map(|k| sample(time + k as f64 * dt, x, V6::zeros()))
+            .collect();
+        let input = ControllerInput {
+            time,
+            pose: x,
+            twist: V6::zeros(),
+            reference: &window,
+            measured_tensions: tau,
+        };
+        let out = mpc.step(&input).unwrap();
+        assert_eq!(out.status, SolveStatus::Optimal, "step {i}");
+        assert!(out.tensions.iter().all(|&v| (1.0..=1000.0).contains(&v)), "step {i}");
+        tau = out.tensions;
+    }
+    assert!((tau - truth).amax() < 0.5, "{tau} vs {truth}");
+}

@@ -442,3 +442,47 @@ fn invalid_configurations_name_the_field() {
             .unwrap_err();
     assert!(e.to_string().contains("not statically feasible"), "{e}");
 }
+
+/// Issue 16: the start check takes the exact tension distribution. On an 8-cable robot
+/// with a 12 cm platform in a 4 m frame, at its symmetric pose (a degenerate vertex for
+/// the QP), the resting tensions exist and hold the platform: `sum tau_i u_i + m g = 0`
+/// and no moment, from the cable directions worked out here.
+#[test]
+fn start_check_finds_the_tensions_of_a_small_symmetric_platform() {
+    use cdpr_model::{Cable, CableProperties, MotionPattern, Platform, Winch};
+    let mut cables = Vec::new();
+    for (z, side) in [(3.0, 1.0), (0.0, -1.0)] {
+        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let anchor = Vector3::new(sx * 1.75, sy * 2.0, z);
+            let attachment = Vector3::new(sx * 0.06, -sy * 0.06, side * 0.06);
+            cables.push(Cable::new(anchor, attachment, 50.0, 800.0));
+        }
+    }
+    let model = RobotModel {
+        name: "small platform".into(),
+        motion_pattern: MotionPattern::Spatial,
+        cables,
+        winch: Winch::default(),
+        cable_properties: CableProperties::default(),
+        platform: Platform {
+            mass: 15.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::from_diagonal(&Vector3::new(0.5, 0.5, 0.6)),
+            shape: None,
+        },
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        defaulted: Vec::new(),
+    };
+    let robot = Robot::<6, 8>::new(model.clone()).unwrap();
+    let x = SVector::<f64, 6>::new(0.0, 0.0, 1.2, 0.0, 0.0, 0.0);
+    let tau = resting_tensions(&robot, &x).expect("the start pose is statically feasible");
+    let p = Vector3::new(0.0, 0.0, 1.2);
+    let (mut force, mut moment) = (model.platform.mass * model.gravity, Vector3::zeros());
+    for (i, c) in model.cables.iter().enumerate() {
+        assert!((50.0..=800.0).contains(&tau[i]), "cable {i}: {}", tau[i]);
+        let pull = tau[i] * (c.anchor - p - c.attachment).normalize();
+        force += pull;
+        moment += c.attachment.cross(&pull);
+    }
+    assert!(force.norm() < 1e-9 && moment.norm() < 1e-9, "{force} {moment}");
+}
