@@ -21,6 +21,19 @@ pub enum HwError {
         /// What it must satisfy.
         reason: &'static str,
     },
+    /// A period that must be a whole multiple of the tick period is not (a controller's
+    /// sampling time against the tension loop's).
+    #[error(
+        "invalid setting: `{field}` = {period} s: must be a whole multiple of the tick period {tick} s"
+    )]
+    Period {
+        /// The field at fault (`controller.period`).
+        field: &'static str,
+        /// Its value (s).
+        period: f64,
+        /// The tick period (s), one over the tension loop's rate.
+        tick: f64,
+    },
     /// The robot model is invalid or does not fit the fixed sizes.
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -80,16 +93,13 @@ pub fn finite<'a>(field: &'static str, values: impl IntoIterator<Item = &'a f64>
     }
 }
 
-/// The integer ratio `fast / slow` of two rates, or an error naming `field`.
-pub(crate) fn rate_ratio(field: &'static str, fast: f64, slow: f64) -> Result<usize> {
-    let r = fast / slow;
+/// The whole number of ticks of `tick` seconds in `period` seconds, or an error naming
+/// `field` that shows both periods (not their ratio, which the user never wrote).
+pub(crate) fn rate_ratio(field: &'static str, period: f64, tick: f64) -> Result<usize> {
+    let r = period / tick;
     let n = r.round();
     if !(r.is_finite() && n >= 1.0 && (r - n).abs() <= 1e-9 * n) {
-        return Err(HwError::InvalidSetting {
-            field,
-            value: r,
-            reason: "the faster rate must be an integer multiple of the slower one",
-        });
+        return Err(HwError::Period { field, period, tick });
     }
     Ok(n as usize)
 }

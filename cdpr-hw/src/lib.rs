@@ -60,8 +60,8 @@ pub use hardware::{
 pub use limits::{AccelerationLimiter, VelocityLimiter};
 pub use log::{CsvLog, Record};
 pub use observe::{
-    Backpressure, ControllerTimeStats, CsvFinished, CsvObserver, Extremes, Observer, Recorder,
-    RunSummary, Statistics, TrackingStats,
+    Backpressure, CONTROLLER_TIMES, ControllerTimeStats, CsvFinished, CsvObserver, Extremes,
+    Observer, RECORDER_BYTES, Recorder, RunSummary, Statistics, TrackingStats,
 };
 pub use run::{Observers, RunSettings, run};
 pub use runner::{

@@ -374,8 +374,11 @@ impl<const N: usize, const M: usize> Runner<N, M> {
     }
 
     /// How many ticks a run of `duration` seconds has: every tick at a time `<= duration`.
+    /// Saturates at `u64::MAX` (a duration too long to count runs until stopped), in
+    /// release and debug builds alike.
     pub fn tick_count(&self, duration: f64) -> u64 {
-        (duration / self.period + 1e-9).floor() as u64 + 1
+        // `as` saturates (NaN and negatives to 0); only the `+ 1` could overflow.
+        ((duration / self.period + 1e-9).floor() as u64).saturating_add(1)
     }
 
     /// The supervisor.

@@ -13,7 +13,9 @@ mod csv;
 mod stats;
 
 pub use csv::{Backpressure, CSV_BATCH, CSV_BATCHES, CsvFile, CsvFinished, CsvObserver};
-pub use stats::{ControllerTimeStats, Extremes, RunSummary, Statistics, TrackingStats};
+pub use stats::{
+    CONTROLLER_TIMES, ControllerTimeStats, Extremes, RunSummary, Statistics, TrackingStats,
+};
 
 use crate::log::Record;
 use crate::runner::{Runner, Tick};
@@ -77,9 +79,13 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
         Recorder { records: Vec::with_capacity(capacity) }
     }
 
-    /// Room for every logged record of a run of `duration` seconds with `runner`.
+    /// Room for every logged record of a run of `duration` seconds with `runner`, up to
+    /// [`RECORDER_BYTES`] of records: a longer run keeps its first records (the CSV log
+    /// has them all), and no duration makes it reserve more.
     pub fn for_run(runner: &Runner<N, M>, duration: f64) -> Self {
-        Self::with_capacity(ticks_for(runner, duration) / runner.settings().log_every + 2)
+        let wanted = (ticks_for(runner, duration) / runner.settings().log_every).saturating_add(2);
+        let most = RECORDER_BYTES / core::mem::size_of::<Record<N, M>>().max(1);
+        Self::with_capacity(wanted.min(most))
     }
 
     /// The records kept.
@@ -101,11 +107,17 @@ impl<const N: usize, const M: usize> Observer<N, M> for Recorder<N, M> {
     }
 }
 
-/// An upper bound on the ticks of a run of `duration` seconds, for sizing buffers.
+/// The most memory [`Recorder::for_run`] reserves for records: 256 MiB, about 350,000
+/// records of a spatial robot with 8 cables (6 minutes at 1 kHz).
+pub const RECORDER_BYTES: usize = 256 << 20;
+
+/// An upper bound on the ticks of a run of `duration` seconds, for sizing buffers
+/// (saturating: callers cap what they reserve).
 pub(crate) fn ticks_for<const N: usize, const M: usize>(
     runner: &Runner<N, M>,
     duration: f64,
 ) -> usize {
     let duration = if duration.is_finite() { duration.max(0.0) } else { 0.0 };
-    (duration / runner.period()).ceil() as usize + 2
+    // `as` saturates; only the `+ 2` could overflow.
+    ((duration / runner.period()).ceil() as usize).saturating_add(2)
 }

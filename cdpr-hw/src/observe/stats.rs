@@ -183,6 +183,10 @@ impl<const N: usize, const M: usize> RunSummary<N, M> {
     }
 }
 
+/// The most controller times [`Statistics::for_run`] keeps for the median and the 99th
+/// percentile: 2^22 (32 MiB; 11.6 h of steps at 100 Hz).
+pub const CONTROLLER_TIMES: usize = 1 << 22;
+
 /// The observer behind a [`RunSummary`]'s figures.
 #[derive(Debug, Clone)]
 pub struct Statistics<const M: usize> {
@@ -201,9 +205,12 @@ pub struct Statistics<const M: usize> {
 
 impl<const M: usize> Statistics<M> {
     /// Statistics with room for the controller times of a run of `duration` seconds with
-    /// `runner` (steps beyond it are counted, not timed).
+    /// `runner`, up to [`CONTROLLER_TIMES`] of them (steps beyond it are counted, not
+    /// timed), so that no duration makes it reserve more.
     pub fn for_run<const N: usize>(runner: &Runner<N, M>, duration: f64) -> Self {
-        let capacity = ticks_for(runner, duration) / runner.controller_ratio() + 2;
+        let capacity = (ticks_for(runner, duration) / runner.controller_ratio())
+            .saturating_add(2)
+            .min(CONTROLLER_TIMES);
         Statistics {
             controller_steps: 0,
             controller_times: Vec::with_capacity(capacity),
