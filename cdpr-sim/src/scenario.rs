@@ -52,7 +52,10 @@
 //! | `controller_stall` | `duration` (s) | 0.1 s |
 //!
 //! Any other field is refused, and so is a value out of its range (a negative time, a
-//! cable 0, a code beyond 0xFFFF), with an error naming the field.
+//! cable 0, a code beyond 0xFFFF), with an error naming the field. The `name` becomes
+//! part of the runs' file names, so it must be one file-name component (no `/`, `\`,
+//! `:` or control characters, not `.` or `..`, at most 100 bytes); and a scenario lasts
+//! at most [`MAX_DURATION`] (one hour).
 
 #[cfg(feature = "formats")]
 use std::path::Path;
@@ -65,6 +68,34 @@ use crate::plant::Fault;
 
 /// The scenario file's schema version.
 pub const SCENARIO_FORMAT: u32 = 1;
+
+/// The longest scenario (s): one hour. At the default 1 kHz tick a run of an hour is
+/// 3.6 million ticks, some minutes of computing and a CSV log of about 6 GB; anything
+/// longer is refused by [`Scenario::check`] before it runs.
+pub const MAX_DURATION: f64 = 3600.0;
+
+/// The longest scenario name (bytes); names become file names.
+const MAX_NAME_BYTES: usize = 100;
+
+/// Checks that `name` can be used as one file-name component: not empty, at most
+/// [`MAX_NAME_BYTES`], no path separator, no control character, not `.` or `..`.
+fn check_name(name: &str) -> Result<(), ScenarioError> {
+    let reason = if name.is_empty() {
+        Some("must not be empty")
+    } else if name.len() > MAX_NAME_BYTES {
+        Some("must be at most 100 bytes")
+    } else if name == "." || name == ".." {
+        Some("must not be `.` or `..`")
+    } else if name.chars().any(|c| matches!(c, '/' | '\\' | ':') || c.is_control()) {
+        Some("must be one file-name component: no `/`, `\\`, `:` or control characters")
+    } else {
+        None
+    };
+    match reason {
+        Some(reason) => Err(ScenarioError::Name { name: name.to_string(), reason }),
+        None => Ok(()),
+    }
+}
 
 /// One quintic move of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -385,6 +416,22 @@ pub enum ScenarioError {
         /// The number of values of that.
         expected: usize,
     },
+    /// A name that cannot be a file name: the runs' files are named after it.
+    #[error("name = {name:?}: {reason}")]
+    Name {
+        /// The name.
+        name: String,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// A scenario longer than [`MAX_DURATION`], or whose duration overflows.
+    #[error(
+        "the scenario lasts {duration:e} s (initial_dwell and the segments' durations and dwells), more than the limit of {MAX_DURATION} s"
+    )]
+    TooLong {
+        /// The total duration (s), possibly infinite.
+        duration: f64,
+    },
     /// The path of the segments could not be built.
     #[error("segments: the path cannot be built")]
     Path(#[source] KinematicsError),
@@ -533,6 +580,7 @@ impl Scenario {
         if self.format != SCENARIO_FORMAT {
             return Err(ScenarioError::Format { found: self.format });
         }
+        check_name(&self.name)?;
         let finite = |v: f64, field: &dyn Fn() -> String| {
             if v.is_finite() {
                 Ok(())
@@ -572,6 +620,11 @@ impl Scenario {
                 });
             }
             at_least_zero(s.dwell, || format!("segments[{k}].dwell"))?;
+        }
+        // Each part is finite, but their sum can still overflow.
+        let duration = self.duration();
+        if !(duration <= MAX_DURATION) {
+            return Err(ScenarioError::TooLong { duration });
         }
         for (k, p) in self.payloads.iter().enumerate() {
             finite(p.time, &|| format!("payloads[{k}].time"))?;
