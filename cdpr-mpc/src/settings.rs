@@ -26,6 +26,15 @@ pub const PAPER_PREDICTION_HORIZON: usize = 6;
 pub const PAPER_CONTROL_HORIZON: usize = 3;
 /// The default sampling time (s), see the module docs.
 pub const DEFAULT_SAMPLING_TIME: f64 = 0.01;
+/// The largest condensed QP an MPC builds: `hc m` variables. Its dense Hessian is then at
+/// most 2 MiB and one factorisation about 4.5e7 flops (some milliseconds), so that one
+/// controller step stays within a sampling period of tens of milliseconds and the
+/// settings cannot ask for gigabytes (the paper's `hc m` is 24).
+pub const MAX_QP_VARIABLES: usize = 512;
+/// The longest prediction horizon `hp`: the condensing sums run over `hp` for each of the
+/// `hc^2` blocks, at most some 10^9 operations at construction with [`MAX_QP_VARIABLES`]
+/// (about a second; the paper's `hp` is 6).
+pub const MAX_PREDICTION_HORIZON: usize = 1000;
 
 /// The diagonal of `K_Y`, the weight of the predicted state error `Y_d - Y`.
 ///
@@ -229,6 +238,9 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
         if hp == 0 || hc == 0 || hc > hp {
             return Err(SettingsError::Horizons { prediction: hp, control: hc });
         }
+        if hp > MAX_PREDICTION_HORIZON || hc.saturating_mul(M) > MAX_QP_VARIABLES {
+            return Err(SettingsError::HorizonsTooLong { prediction: hp, control: hc, cables: M });
+        }
         match &self.state_weights {
             StateWeights::Repeated { pose, twist } => {
                 check_weights("state_weights.pose", pose.as_slice(), 0)?;
@@ -342,6 +354,21 @@ pub enum SettingsError {
         prediction: usize,
         /// `hc`.
         control: usize,
+    },
+    /// Horizons whose QP or condensing would not fit the bounds [`MAX_QP_VARIABLES`] and
+    /// [`MAX_PREDICTION_HORIZON`].
+    #[error(
+        "horizons hp = {prediction}, hc = {control} are too long: hp must be at most {MAX_PREDICTION_HORIZON} and the QP's hc m = {} variables at most {MAX_QP_VARIABLES} (hc <= {} with m = {cables})",
+        control.saturating_mul(*cables),
+        MAX_QP_VARIABLES / cables.max(&1)
+    )]
+    HorizonsTooLong {
+        /// `hp`.
+        prediction: usize,
+        /// `hc`.
+        control: usize,
+        /// `m`, the cables (tension variables per control step).
+        cables: usize,
     },
     /// A weight is negative or not finite.
     #[error("weight `{field}[{index}]` = {value} must be finite and >= 0")]
