@@ -71,6 +71,13 @@ pub enum KinematicsError {
         /// The offending value.
         value: f64,
     },
+    /// A cable length that overflows `f64` at the pose: the pose is so far from the
+    /// drawing points (beyond about 1e154 m) that its geometry cannot be computed.
+    #[error("cable {}: the length overflows at this pose (a pose beyond about 1e154 m from the drawing points)", .cable + 1)]
+    LengthOverflow {
+        /// 0-based cable index.
+        cable: usize,
+    },
     /// A scalar parameter out of its range (durations, step sizes, tolerances, ...).
     #[error("`{field}` = {value}: {reason}")]
     InvalidParameter {

@@ -139,9 +139,12 @@ pub struct FkSolution<const N: usize> {
 }
 
 impl<const N: usize> FkSolution<N> {
-    /// Whether the pose is a solution ([`FkStatus::is_converged`]).
+    /// Whether the pose is a solution ([`FkStatus::is_converged`]) with a finite
+    /// residual.
     pub fn converged(&self) -> bool {
         self.status.is_converged()
+            && self.residual.is_finite()
+            && self.pose.iter().all(|v| v.is_finite())
     }
 }
 
@@ -236,6 +239,11 @@ impl ForwardKinematics {
         let mut iterations = 0;
         let mut damped_steps = 0;
         let status = loop {
+            // Lengths far beyond the robot (1e308 m) overflow the residual norm: no step
+            // can reduce an infinite cost, and an infinite cost is never a solution.
+            if !cost.is_finite() {
+                break FkStatus::Stalled;
+            }
             if cost <= s.residual_tolerance {
                 break FkStatus::Converged;
             }

@@ -175,8 +175,9 @@ pub(crate) fn pulley_cable(
 
 /// The cable geometry of `robot` at pose `x` with the given model.
 ///
-/// Fails on a non-finite pose, a zero-length point cable, a missing pulley, or an invalid
-/// pulley pose (see the module docs); the error names the cable.
+/// Fails on a non-finite pose, a zero-length point cable, a length that overflows
+/// ([`KinematicsError::LengthOverflow`]), a missing pulley, or an invalid pulley pose (see
+/// the module docs); the error names the cable.
 pub fn cable_geometry<const N: usize, M: Dim>(
     robot: &GenericRobot<N, M>,
     model: KinematicModel,
@@ -220,6 +221,11 @@ where
             }
         };
         let chord = geometry.exit_points[i] - platform_point;
+        // A finite pose far enough away overflows the squares in the norm: the length
+        // would be inf and the unit vector 0 (an all-zero W), not an answer.
+        if !(length.is_finite() && free_length.is_finite()) {
+            return Err(KinematicsError::LengthOverflow { cable: i });
+        }
         if free_length <= f64::EPSILON * (1.0 + anchors[i].norm()) {
             return Err(KinematicsError::ZeroLength { cable: i, value: free_length });
         }

@@ -2,7 +2,6 @@
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::vec;
 use std::vec::Vec;
 
 use nalgebra::allocator::Allocator;
@@ -74,6 +73,16 @@ pub struct WorkspaceMap {
 }
 
 impl WorkspaceMap {
+    /// The memory a map of `grid` takes (bytes, saturating): one [`PoseReport`] per pose
+    /// and one flag per position, what [`GenericWorkspaceAnalyzer::evaluate_grid`]
+    /// allocates. Check it before evaluating a grid sized by user input.
+    pub fn estimated_bytes(grid: &PoseGrid) -> usize {
+        let poses = grid.positions.len().saturating_mul(grid.orientations.len());
+        poses
+            .saturating_mul(core::mem::size_of::<PoseReport>())
+            .saturating_add(grid.positions.len())
+    }
+
     /// Number of positions.
     pub fn points(&self) -> usize {
         self.inside.len()
@@ -279,7 +288,9 @@ where
     /// (from worker threads) about every 0.5 % of the poses and at the end.
     ///
     /// # Errors
-    /// A grid that does not fit the motion pattern ([`PoseGrid::validate_for`]).
+    /// A grid that does not fit the motion pattern ([`PoseGrid::validate_for`]); a map
+    /// that cannot be allocated ([`WorkspaceError::OutOfMemory`], with
+    /// [`WorkspaceMap::estimated_bytes`]).
     pub fn evaluate_grid(
         &self,
         grid: &PoseGrid,
@@ -293,7 +304,12 @@ where
         let total = grid.pose_count();
         let step = (total / 200).max(1);
         let done = AtomicUsize::new(0);
-        let mut reports = vec![PoseReport::default(); total];
+        // Sized by the caller's grid: an allocation that fails is an error, not an abort.
+        let out_of_memory =
+            || WorkspaceError::OutOfMemory { bytes: WorkspaceMap::estimated_bytes(grid) };
+        let mut reports = Vec::new();
+        reports.try_reserve_exact(total).map_err(|_| out_of_memory())?;
+        reports.resize(total, PoseReport::default());
         // The error of the lowest-numbered failing pose, so that the error is deterministic.
         let failure: Mutex<Option<(usize, WorkspaceError)>> = Mutex::new(None);
         let evaluate = |ev: &mut GenericPoseEvaluator<'_, N, M>,
@@ -327,7 +343,9 @@ where
             return Err(e);
         }
         let n_o = grid.orientations.len();
-        let inside: Vec<bool> = reports.chunks(n_o).map(|c| c.iter().all(|r| r.inside)).collect();
+        let mut inside = Vec::new();
+        inside.try_reserve_exact(grid.positions.len()).map_err(|_| out_of_memory())?;
+        inside.extend(reports.chunks(n_o).map(|c| c.iter().all(|r| r.inside)));
         let inside_count = inside.iter().filter(|&&b| b).count();
         let volume = inside_count as f64 * grid.positions.cell_measure(pattern);
         Ok(WorkspaceMap {

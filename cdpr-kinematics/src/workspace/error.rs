@@ -116,6 +116,12 @@ pub enum WorkspaceError {
         /// The entries given.
         got: usize,
     },
+    /// The memory for the map of a grid could not be allocated.
+    #[error("the workspace map needs {bytes} bytes ({:.1} GiB), more than can be allocated", *.bytes as f64 / (1u64 << 30) as f64)]
+    OutOfMemory {
+        /// What the map needs ([`WorkspaceMap::estimated_bytes`](super::WorkspaceMap::estimated_bytes)).
+        bytes: usize,
+    },
     /// The robot model was rejected. Its message is this error's (`transparent`), so that
     /// a reporter walking the source chain does not print it twice.
     #[error(transparent)]

@@ -27,6 +27,21 @@ fn number(v: Option<f64>) -> String {
 /// `condition_number`, `min_cable_distance`. An empty field is a value that does not
 /// exist at that pose (a tension margin where the wrench cannot be balanced).
 pub fn csv_string(map: &WorkspaceMap) -> String {
+    let mut out = String::new();
+    csv_rows(map, |row| {
+        out.push_str(row);
+        Ok::<(), core::convert::Infallible>(())
+    })
+    .unwrap_or_else(|never| match never {});
+    out
+}
+
+/// The CSV of [`csv_string`], handed to `sink` one line (with its newline) at a time, so
+/// that a file can be written without holding the whole text.
+fn csv_rows<E>(
+    map: &WorkspaceMap,
+    mut sink: impl FnMut(&str) -> core::result::Result<(), E>,
+) -> core::result::Result<(), E> {
     let any = |f: fn(&PoseReport) -> bool| map.reports.iter().any(f);
     type Column = (&'static str, fn(&PoseReport) -> String);
     let mut columns: Vec<Column> = Vec::new();
@@ -65,7 +80,9 @@ pub fn csv_string(map: &WorkspaceMap) -> String {
         out.push_str(name);
     }
     out.push('\n');
+    sink(&out)?;
     for (k, r) in map.reports.iter().enumerate() {
+        out.clear();
         let (p, o) = map.grid.pose_parts(k);
         let _ = match map.pattern {
             MotionPattern::Spatial => {
@@ -80,15 +97,20 @@ pub fn csv_string(map: &WorkspaceMap) -> String {
             out.push_str(&get(r));
         }
         out.push('\n');
+        sink(&out)?;
     }
-    out
+    Ok(())
 }
 
-/// Writes [`csv_string`] to `path`.
+/// Writes [`csv_string`] to `path`, one row at a time (the text is never held whole:
+/// a grid's CSV can be larger than its map).
 ///
 /// # Errors
 /// [`WorkspaceError::Io`] when the file cannot be written.
 pub fn write_csv(map: &WorkspaceMap, path: &std::path::Path) -> Result<()> {
-    std::fs::write(path, csv_string(map))
-        .map_err(|source| WorkspaceError::Io { path: path.to_path_buf(), source })
+    use std::io::Write as _;
+    let io = |source| WorkspaceError::Io { path: path.to_path_buf(), source };
+    let mut file = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
+    csv_rows(map, |row| file.write_all(row.as_bytes())).map_err(io)?;
+    file.flush().map_err(io)
 }
