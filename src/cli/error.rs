@@ -66,6 +66,29 @@ pub enum CliError {
         #[source]
         source: std::io::Error,
     },
+    /// An answer holds a NaN or an infinity (an input far out of range); it is not
+    /// printed, since JSON would show `null` where a number is promised.
+    #[error("the result `{field}[{index}]` = {value} is not finite: an input is out of range")]
+    NotFinite {
+        /// The output field.
+        field: &'static str,
+        /// The entry of the field (flat, column-major for a matrix).
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A computation would need more memory than the limit.
+    #[error("{what} needs about {} of memory, more than the limit of {} ({limit_source})", Bytes(*.bytes), Bytes(*.limit))]
+    Memory {
+        /// What would be allocated (`the workspace map of --grid`).
+        what: &'static str,
+        /// The estimate (bytes).
+        bytes: u64,
+        /// The limit (bytes).
+        limit: u64,
+        /// Where the limit comes from (`MemAvailable in /proc/meminfo`, ...).
+        limit_source: &'static str,
+    },
     /// The JSON answer could not be serialised.
     #[error("the JSON output could not be written")]
     Output(#[source] serde_json::Error),
@@ -96,6 +119,22 @@ impl CliError {
     /// A bad value of `flag`.
     pub fn argument(flag: &'static str, reason: impl Into<String>) -> Self {
         CliError::Argument { flag, reason: reason.into() }
+    }
+}
+
+/// A number for messages: as written for ordinary magnitudes, in exponent form for
+/// huge or tiny ones (`1e300`, not three hundred digits).
+pub fn number(v: f64) -> String {
+    if v != 0.0 && !(1e-4..1e15).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") }
+}
+
+/// A byte count for messages: `144.0 GB`, `1.5 GB`, `12.0 MB`.
+struct Bytes(u64);
+
+impl fmt::Display for Bytes {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let b = self.0 as f64;
+        if b >= 1e9 { write!(f, "{:.1} GB", b / 1e9) } else { write!(f, "{:.1} MB", b / 1e6) }
     }
 }
 

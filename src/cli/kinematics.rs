@@ -10,7 +10,11 @@
 //!   external wrench is the platform's gravity wrench.
 //!
 //! Bad input is a [`CliError`] naming the flag (exit code 2); an answer such as
-//! "infeasible" or "not converged" is not.
+//! "infeasible" or "not converged" is not. Every number given must be finite and of
+//! magnitude at most [`MAX_MAGNITUDE`] (1e9: m, rad, N, N m), far beyond any robot and
+//! small enough that no length, residual or tension computed from it overflows or drowns
+//! in rounding; and an answer is checked before it is printed, so that the JSON never
+//! holds a `null` (a NaN or an infinity) where a number is promised.
 //!
 //! Every command runs on the model's [`DynRobot`] (through
 //! [`with_dyn_robot!`](cdpr_model::with_dyn_robot), one instantiation per n), so any
@@ -24,6 +28,7 @@ use clap::{Args, ValueEnum};
 use nalgebra::{DVector, Dim, Matrix, SVector, Storage, Vector};
 use serde_json::{Value, json};
 
+use super::error::number;
 use super::model::load_robot;
 use super::{CliError, CliResult, to_json};
 
@@ -148,7 +153,14 @@ pub struct TdArgs {
     pub model: ModelArg,
 }
 
-/// Parses a comma-separated list of finite numbers given to `flag` (`--pose`).
+/// The largest magnitude of a number the kinematics commands take (m, rad, N, N m):
+/// 1e9. Lengths of poses this far stay far from overflow (squares up to 1e18), and the
+/// rounding of tensions this large (1e9 times 2e-16) stays below a micronewton, where a
+/// limit of 1e20 N made `td` call a 9,818 N equilibrium residual feasible.
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
+/// Parses a comma-separated list of finite numbers given to `flag` (`--pose`), each of
+/// magnitude at most [`MAX_MAGNITUDE`].
 ///
 /// # Errors
 /// [`CliError::Argument`] naming `flag` and the value at fault.
@@ -160,13 +172,28 @@ pub fn parse_list(text: &str, flag: &'static str) -> CliResult<Vec<f64>> {
             let v: f64 = s.parse().map_err(|_| {
                 CliError::argument(flag, format!("value {} `{s}` is not a number", i + 1))
             })?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
+            if !v.is_finite() {
                 Err(CliError::argument(flag, format!("value {} `{s}` is not finite", i + 1)))
+            } else if v.abs() > MAX_MAGNITUDE {
+                let reason = format!("value {} `{s}` is out of range [-1e9, 1e9]", i + 1);
+                Err(CliError::argument(flag, reason))
+            } else {
+                Ok(v)
             }
         })
         .collect()
+}
+
+/// Checks that every number of an answer is finite before it is printed: a NaN or an
+/// infinity would print as `null`. The error names the output field.
+fn finite_output<'a>(
+    field: &'static str,
+    values: impl IntoIterator<Item = &'a f64>,
+) -> CliResult<()> {
+    match values.into_iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        Some((index, &value)) => Err(CliError::NotFinite { field, index, value }),
+        None => Ok(()),
+    }
 }
 
 /// The pose layout of a motion pattern, for messages.
@@ -226,6 +253,7 @@ fn ik_json<const N: usize>(
 ) -> CliResult<Value> {
     let x = parse_pose(robot, pose, "--pose")?;
     let g = cable_geometry(robot, model, &x)?;
+    finite_output("lengths", g.lengths.iter())?;
     Ok(json!({ "lengths": vector(&g.lengths) }))
 }
 
@@ -246,6 +274,7 @@ fn wrench_json<const N: usize>(
 ) -> CliResult<Value> {
     let x = parse_pose(robot, pose, "--pose")?;
     let w = cable_geometry(robot, model, &x)?.wrench_matrix(robot);
+    finite_output("W", w.iter())?;
     Ok(json!({ "W": matrix_rows(&w) }))
 }
 
@@ -333,6 +362,8 @@ fn fk_json<const N: usize>(
             }
         }
     };
+    finite_output("pose", sol.pose.iter())?;
+    finite_output("residual", [sol.residual].iter())?;
     Ok(json!({
         "pose": vector(&sol.pose),
         "iterations": sol.iterations,
@@ -354,8 +385,8 @@ pub fn run_td(args: &TdArgs) -> CliResult {
 fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> CliResult<Value> {
     let x = parse_pose(robot, &args.pose, "--pose")?;
     for (v, flag) in [(args.tension_min, "--tension-min"), (args.tension_max, "--tension-max")] {
-        if !v.is_finite() || v < 0.0 {
-            let reason = format!("{v} must be a finite non-negative tension (N)");
+        if !(v.is_finite() && (0.0..=MAX_MAGNITUDE).contains(&v)) {
+            let reason = format!("{} must be a finite tension in [0, 1e9] N", number(v));
             return Err(CliError::argument(flag, reason));
         }
     }
@@ -384,6 +415,8 @@ fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> CliResult<Valu
     let (lo, hi) =
         (DVector::from_element(m, args.tension_min), DVector::from_element(m, args.tension_max));
     let r = td.distribute(&w, &wm, &lo, &hi)?;
+    finite_output("tensions", r.tensions.iter())?;
+    finite_output("residual", [r.residual].iter())?;
     Ok(json!({
         "tensions": vector(&r.tensions),
         "feasible": r.feasible,

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 
 pub mod error;
 pub mod kinematics;
+pub mod memory;
 pub mod model;
 pub mod qp;
 pub mod simulate;

@@ -108,16 +108,28 @@ pub fn run(input: &Path) -> CliResult {
     if p == 0 {
         let mut qp = BoxQp::new(n);
         let sol = qp.solve(&h, &d, &lo, &hi, cdpr_qp::WarmStart::Cold)?;
-        Ok(report(sol))
+        report(input, sol)
     } else {
         let mut qp = EqualityQp::new(n, p);
         let sol = qp.solve(&h, &d, &a, &b, &lo, &hi, cdpr_qp::WarmStart::Cold)?;
-        Ok(report(sol))
+        report(input, sol)
     }
 }
 
-fn report(sol: &Solution) -> String {
+/// The answer as JSON, after checking that every number of it is finite: a problem that
+/// is valid but badly scaled (`H = 1e-300`, `d = 1e10`) can overflow to `x = inf`, which
+/// is no solution, and JSON would print it as `null`.
+fn report(input: &Path, sol: &Solution) -> CliResult {
     let k = sol.kkt();
+    let kkt = [k.stationarity, k.feasibility, k.complementarity, k.dual_sign];
+    for (field, values) in [("x", sol.x()), ("multipliers", sol.multipliers()), ("kkt", &kkt)] {
+        if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            let reason = format!(
+                "the solution overflows: `{field}[{i}]` = {v} (scale H and d so that x is finite)"
+            );
+            return Err(bad(input, reason));
+        }
+    }
     let v = json!({
         "x": sol.x(),
         "status": sol.status().as_str(),
@@ -131,7 +143,7 @@ fn report(sol: &Solution) -> String {
             "dual_sign": k.dual_sign,
         },
     });
-    v.to_string()
+    Ok(v.to_string())
 }
 
 /// A list of numbers; with `nullable`, `null` entries become NaN (mapped to

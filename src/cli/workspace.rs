@@ -32,13 +32,13 @@ use std::sync::Mutex;
 
 use cdpr_kinematics::workspace::{
     Criteria, DynWorkspaceAnalyzer, InterferenceSettings, Metric, MetricSelection, OrientationSet,
-    PoseGrid, PositionGrid, Progress, write_csv,
+    PoseGrid, PositionGrid, Progress, WorkspaceMap, write_csv,
 };
 use cdpr_model::{DynRobot, MotionPattern, with_dyn_robot};
 use clap::{Args, ValueEnum};
 use nalgebra::Vector3;
 
-use super::{CliError, CliResult};
+use super::{CliError, CliResult, memory};
 use crate::plot::{SectionPlot, write_svg};
 
 /// Which workspace `cdpr workspace` computes.
@@ -161,7 +161,19 @@ pub fn run(args: &WorkspaceArgs) -> CliResult {
     let positions = PositionGrid::new(grid, bounds)
         .map_err(|source| CliError::ArgumentRejected { flag: "--grid/--bounds", source })?;
     let grid = PoseGrid::new(positions, OrientationSet::single(angles));
+    memory::check("the workspace map of --grid", estimated_bytes(&grid, args))?;
     with_dyn_robot!(model, robot => evaluate(robot, args, &grid))?
+}
+
+/// What `cdpr workspace` allocates for `grid` (bytes, saturating): the map, and for
+/// `--svg` the cells of the section and their SVG text (at most the two largest axes,
+/// about 300 bytes a cell). The CSV is written row by row.
+fn estimated_bytes(grid: &PoseGrid, args: &WorkspaceArgs) -> u64 {
+    let map = WorkspaceMap::estimated_bytes(grid) as u64;
+    let mut counts = grid.positions.axes().map(|a| a.count as u64);
+    counts.sort_unstable();
+    let section = if args.svg.is_some() { counts[1].saturating_mul(counts[2]) } else { 0 };
+    map.saturating_add(section.saturating_mul(300))
 }
 
 fn evaluate<const N: usize>(

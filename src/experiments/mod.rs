@@ -52,7 +52,8 @@ pub struct RunFlags {
     /// MPC control horizon (the paper's 3 by default).
     #[arg(long)]
     pub hc: Option<usize>,
-    /// Controller sampling time (s), 0.01 by default.
+    /// Controller sampling time (s), 0.01 by default, at most 1 s; a whole multiple of
+    /// the tension loop's period (1 ms).
     #[arg(long)]
     pub dt: Option<f64>,
     /// Seed of the sensor noise.
@@ -202,6 +203,11 @@ pub fn write_run_figures<const N: usize, const M: usize>(
     Ok(vec![pose_path, tension_path])
 }
 
+/// The longest controller sampling time `--dt` takes (s): 1 s, a hundred times the
+/// paper's, beyond which no controller holds the platform (and a sampling time of 1e300 s
+/// overflowed the predictions into a run without a single command).
+pub const MAX_SAMPLING_TIME: f64 = 1.0;
+
 /// What [`run_experiments`] produced.
 #[derive(Debug, Clone)]
 pub struct Outcome {
@@ -234,6 +240,13 @@ pub fn run_experiments(
     options: &ExperimentSettings,
     progress: bool,
 ) -> CliResult<Outcome> {
+    if let Some(dt) = options.dt
+        && !(dt > 0.0 && dt <= MAX_SAMPLING_TIME)
+    {
+        let reason =
+            format!("{} s must be in (0, {MAX_SAMPLING_TIME}] s", crate::cli::error::number(dt));
+        return Err(CliError::argument("--dt", reason));
+    }
     let dir = options
         .out_dir
         .clone()
