@@ -3,7 +3,10 @@
 //! them) and through the binary (`CARGO_BIN_EXE_cdpr`: exit codes, stdout and stderr), the
 //! SVG figures, and the example `own_robot_size`.
 
+mod hostile_cli;
+mod hostile_sim;
 mod kinematics;
+mod limits;
 mod model;
 mod own_robot_size;
 mod plot;
