@@ -623,7 +623,7 @@ impl Scenario {
         }
         // Each part is finite, but their sum can still overflow.
         let duration = self.duration();
-        if !(duration <= MAX_DURATION) {
+        if duration.is_nan() || duration > MAX_DURATION {
             return Err(ScenarioError::TooLong { duration });
         }
         for (k, p) in self.payloads.iter().enumerate() {
