@@ -1,15 +1,24 @@
-//! Running the `cdpr` binary under a memory limit and a timeout, for the tests of hostile
-//! input: a case that would allocate without bound fails instead of taking the machine,
-//! and one that would block fails instead of hanging the test run.
+//! Running the `cdpr` binary under a memory limit and a timeout, for the hostile-input
+//! tests: an input that makes the binary allocate without bound fails its allocation
+//! (and the test sees the abort) instead of taking the machine's memory, and one that
+//! makes it hang is killed instead of hanging the test run.
+//!
+//! The limit is set in the child by the shell (`ulimit -v`, the address space in KiB)
+//! before it `exec`s the binary, so that no `unsafe` `pre_exec` is needed.
 
 use std::io::Read;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-/// Runs `cdpr args...` with its address space limited to `mem_bytes` (`ulimit -v` in a
-/// shell that then `exec`s the binary, so no `unsafe` is needed here) and kills it after
-/// `timeout`, panicking with the command. Stdin is empty; stdout and stderr are read on
-/// threads, so a chatty child cannot block on a full pipe.
+/// 1 GiB: room for the binary's mappings and any honest command of these tests.
+pub const MEMORY: u64 = 1 << 30;
+
+/// 120 s: far above any honest command of these tests, even in a debug build on a busy
+/// machine; only a hang reaches it.
+pub const TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Runs `cdpr args..` with at most `mem_bytes` of address space, killed after `timeout`.
+/// Returns its output; a killed child has no exit code (`status.code()` is `None`).
 pub fn run_limited(args: &[&str], mem_bytes: u64, timeout: Duration) -> Output {
     let mut child = Command::new("sh")
         .arg("-c")
@@ -20,32 +29,33 @@ pub fn run_limited(args: &[&str], mem_bytes: u64, timeout: Duration) -> Output {
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .expect("spawn sh");
-    let drain = |mut pipe: Box<dyn Read + Send>| {
+        .expect("sh runs");
+    // Read both pipes while the child runs: a child that fills one would block forever.
+    let drain = |pipe: Option<Box<dyn Read + Send>>| {
         std::thread::spawn(move || {
             let mut bytes = Vec::new();
-            pipe.read_to_end(&mut bytes).expect("read the child's output");
+            if let Some(mut pipe) = pipe {
+                let _ = pipe.read_to_end(&mut bytes);
+            }
             bytes
         })
     };
-    let stdout = drain(Box::new(child.stdout.take().expect("stdout")));
-    let stderr = drain(Box::new(child.stderr.take().expect("stderr")));
+    let stdout = drain(child.stdout.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
+    let stderr = drain(child.stderr.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
     let start = Instant::now();
     let status = loop {
-        if let Some(status) = child.try_wait().expect("wait for cdpr") {
+        if let Some(status) = child.try_wait().expect("the child can be waited for") {
             break status;
         }
         if start.elapsed() > timeout {
-            // The child is ours; a kill that fails means it has just exited.
             let _ = child.kill();
-            let _ = child.wait();
-            panic!("cdpr {args:?} did not finish within {timeout:?}");
+            break child.wait().expect("the killed child can be waited for");
         }
         std::thread::sleep(Duration::from_millis(20));
     };
     Output {
         status,
-        stdout: stdout.join().expect("stdout thread"),
-        stderr: stderr.join().expect("stderr thread"),
+        stdout: stdout.join().expect("the stdout reader does not panic"),
+        stderr: stderr.join().expect("the stderr reader does not panic"),
     }
 }
