@@ -1,0 +1,180 @@
+"""Cable-driven parallel robots, on NumPy, computed by the Rust crates of ``cdpr``.
+
+Conventions are those of the crates: SI units; poses ``[x, y, z, alpha, beta, gamma]``
+with Euler XYZ angles (``R = Rx Ry Rz``), planar robots ``[x, y, theta]``, translational
+ones ``[x, y, z]``; cables in the order of the model file; ``W tau + w = 0``.
+
+>>> import cdpr
+>>> robot = cdpr.Robot.load("hrpcable")
+>>> robot.ik([0, 0, 1, 0, 0, 0]).shape
+(8,)
+
+* :class:`Robot`: models (``Robot.load``, ``Robot.from_dict``), IK, FK, the wrench
+  matrix, dynamics, tension distribution and workspace maps;
+* :mod:`cdpr.qp`: the dense QP solvers;
+* :func:`simulate`: the paper's experiments (or your scenario) on the simulated plant.
+
+Bad input raises ``ValueError`` naming the field; model files raise :class:`ModelError`
+(a ``ValueError``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import json
+import os
+from typing import Any, Dict, Optional, Union
+
+import numpy as np
+
+from ._cdpr import (
+    Dynamics,
+    FkResult,
+    ModelError,
+    Robot,
+    TdResult,
+    WorkspaceResult,
+    __version__,
+)
+from ._cdpr import _simulate
+from . import qp
+
+__all__ = [
+    "Dynamics",
+    "FkResult",
+    "ModelError",
+    "Robot",
+    "SimulationResult",
+    "TdResult",
+    "WorkspaceResult",
+    "qp",
+    "simulate",
+    "__version__",
+]
+
+# The fields of a run in summary.json, in its order (cdpr-sim's RunReport); the four
+# `*_after_payload_*` fields are None for runs without a payload.
+_SUMMARY_FIELDS = (
+    "scenario",
+    "controller",
+    "tension_min_limit",
+    "tension_max_limit",
+    "max_translation_error_mm",
+    "rms_translation_error_mm",
+    "max_orientation_error_deg",
+    "commanded_tension_min",
+    "commanded_tension_max",
+    "measured_tension_min",
+    "measured_tension_max",
+    "limit_violations",
+    "controller_time_median_us",
+    "controller_time_p99_us",
+    "simulated_s",
+    "wall_s",
+    "estimated_max_translation_error_mm",
+    "estimated_rms_translation_error_mm",
+    "estimated_max_orientation_error_deg",
+    "max_wrench_error",
+    "supervisor_trip",
+    "max_translation_error_after_payload_mm",
+    "max_orientation_error_after_payload_deg",
+    "estimated_max_translation_error_after_payload_mm",
+    "estimated_max_orientation_error_after_payload_deg",
+)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One simulated run: the fields of its ``summary.json`` object as attributes (and the
+    whole object as ``summary``), and the time series as NumPy arrays, one row per logged
+    tick (1 kHz): ``time`` (k,), ``desired_pose``, ``true_pose``, ``estimated_pose``
+    (k, n), ``commanded_tensions``, ``measured_tensions`` (k, m).
+
+    Errors are in mm and degrees, tensions in N, times in s (``*_us``: microseconds).
+    ``wall_s`` and the ``controller_time_*`` fields are measured times and vary from run
+    to run; every other number is the same on every run with the same inputs.
+    """
+
+    scenario: str
+    controller: str
+    tension_min_limit: float
+    tension_max_limit: float
+    max_translation_error_mm: float
+    rms_translation_error_mm: float
+    max_orientation_error_deg: float
+    commanded_tension_min: float
+    commanded_tension_max: float
+    measured_tension_min: float
+    measured_tension_max: float
+    limit_violations: int
+    controller_time_median_us: float
+    controller_time_p99_us: float
+    simulated_s: float
+    wall_s: float
+    estimated_max_translation_error_mm: float
+    estimated_rms_translation_error_mm: float
+    estimated_max_orientation_error_deg: float
+    max_wrench_error: float
+    supervisor_trip: Optional[str]
+    max_translation_error_after_payload_mm: Optional[float]
+    max_orientation_error_after_payload_deg: Optional[float]
+    estimated_max_translation_error_after_payload_mm: Optional[float]
+    estimated_max_orientation_error_after_payload_deg: Optional[float]
+    summary: Dict[str, Any] = field(repr=False)
+    time: np.ndarray = field(repr=False)
+    desired_pose: np.ndarray = field(repr=False)
+    true_pose: np.ndarray = field(repr=False)
+    estimated_pose: np.ndarray = field(repr=False)
+    commanded_tensions: np.ndarray = field(repr=False)
+    measured_tensions: np.ndarray = field(repr=False)
+
+
+def simulate(
+    robot: Union[Robot, str, "os.PathLike[str]"],
+    scenario: Union[str, "os.PathLike[str]", Dict[str, Any]],
+    controller: str = "mpc",
+    *,
+    hp: Optional[int] = None,
+    hc: Optional[int] = None,
+    dt: Optional[float] = None,
+    seed: int = 1,
+    quick: bool = False,
+    out_dir: Optional[Union[str, "os.PathLike[str]"]] = None,
+) -> SimulationResult:
+    """Simulates ``scenario`` on ``robot`` with ``controller``, as ``cdpr simulate``.
+
+    ``robot`` is a :class:`Robot` (or a preset name or model path). ``scenario`` is a
+    built-in name (``"nominal"``, ``"reduced"``: maximum tension 260 N, ``"payload"``), a
+    scenario TOML file, or a dict in the same schema (``format``, ``name``,
+    ``tension_min``, ``tension_max``, ``start``, ``segments``, ...). ``controller`` is
+    ``"mpc"`` (the paper's MPC) or ``"baseline"`` (computed torque with tension
+    distribution). ``hp``/``hc`` are the MPC horizons (default 6 and 3), ``dt`` the
+    controller period (default 0.01 s), ``seed`` the sensor-noise seed, ``quick`` the
+    shorter run, ``out_dir`` a folder for the CSV log (nothing is written without it).
+
+    The simulation runs with the GIL released. Raises ``ValueError`` for bad settings or
+    scenarios and for robots whose size the simulator is not compiled for.
+    """
+    raw = _simulate(
+        robot,
+        scenario,
+        controller,
+        hp=hp,
+        hc=hc,
+        dt=dt,
+        seed=seed,
+        quick=quick,
+        out_dir=out_dir,
+    )
+    summary = json.loads(raw["summary"])
+    values = {name: summary.get(name) for name in _SUMMARY_FIELDS}
+    return SimulationResult(
+        **values,
+        summary=summary,
+        time=raw["time"],
+        desired_pose=raw["desired_pose"],
+        true_pose=raw["true_pose"],
+        estimated_pose=raw["estimated_pose"],
+        commanded_tensions=raw["commanded_tensions"],
+        measured_tensions=raw["measured_tensions"],
+    )
