@@ -566,7 +566,12 @@ impl PyRobot {
             }),
             [k, len] if *len == n => {
                 let k = *k;
-                let poses: Vec<f64> = view.iter().copied().collect();
+                // A C-contiguous array is copied as one block; iterating an n-dimensional
+                // view element by element costs about as much as the IK itself.
+                let poses: Vec<f64> = match view.as_slice() {
+                    Some(values) => values.to_vec(),
+                    None => view.iter().copied().collect(),
+                };
                 let mut out = vec![0.0; k * m];
                 let result =
                     on_robot!(&self.robot, r => py.detach(|| ik_rows(r, kind, &poses, &mut out)));
@@ -730,7 +735,7 @@ impl PyRobot {
     /// contact). `tension_min`/`tension_max` replace the model's limits. `metrics` names
     /// per-position metrics to compute: `capacity_margin`, `tension_margin`,
     /// `condition_number` (and `min_cable_distance` for `interference`).
-    #[pyo3(signature = (grid, bounds, orientation = None, criterion = "wrench-feasible", tension_min = None, tension_max = None, metrics = Vec::new()))]
+    #[pyo3(signature = (grid, bounds, orientation = None, criterion = "wrench-feasible", tension_min = None, tension_max = None, metrics = None))]
     #[allow(clippy::too_many_arguments)]
     fn workspace(
         &self,
@@ -741,8 +746,9 @@ impl PyRobot {
         criterion: &str,
         tension_min: Option<&Bound<'_, PyAny>>,
         tension_max: Option<&Bound<'_, PyAny>>,
-        metrics: Vec<String>,
+        metrics: Option<Vec<String>>,
     ) -> PyResult<WorkspaceResult> {
+        let metrics = metrics.unwrap_or_default();
         let counts = grid_counts(grid)?;
         let b = vector(bounds, "bounds", Some(6), "x0, x1, y0, y1, z0, z1")?;
         let b: [f64; 6] = [b[0], b[1], b[2], b[3], b[4], b[5]];

@@ -236,3 +236,47 @@ def test_simulate(cli, tmp_path, scenario, controller):
         assert len(columns) == series.shape[1], prefix
         table = [[float(r[c]) for c in columns] for r in rows]
         assert series.tolist() == table, prefix
+
+
+HOVER_TOML = """\
+format = 1
+name = "hover"
+tension_min = 100.0
+tension_max = 300.0
+start = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+initial_dwell = 0.2
+
+[[segments]]
+to = [0.2, 0.0, 1.1, 0.0, 0.0, 0.05]
+duration = 0.5
+dwell = 0.2
+
+[[payloads]]
+time = 0.5
+mass = 2.0
+"""
+
+HOVER_DICT = {
+    "format": 1, "name": "hover", "tension_min": 100.0, "tension_max": 300.0,
+    "start": [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "initial_dwell": 0.2,
+    "segments": [{"to": [0.2, 0.0, 1.1, 0.0, 0.0, 0.05], "duration": 0.5, "dwell": 0.2}],
+    "payloads": [{"time": 0.5, "mass": 2.0}],
+}
+
+
+@pytest.mark.parametrize("controller", ["mpc", "baseline"])
+def test_simulate_a_scenario_file_and_its_dict(cli, tmp_path, controller):
+    path = tmp_path / "hover.toml"
+    path.write_text(HOVER_TOML)
+    expected = cli.json("simulate", "--robot", "hrpcable", "--scenario", str(path),
+                        "--controller", controller, "--seed", "7", "--json",
+                        "--out", str(tmp_path / "cli"))["runs"][0]
+    robot = cdpr.Robot.load("hrpcable")
+    from_file = cdpr.simulate(robot, path, controller, seed=7)
+    from_dict = cdpr.simulate(robot, HOVER_DICT, controller, seed=7)
+    assert expected["max_translation_error_after_payload_mm"] is not None
+    for key, value in expected.items():
+        if key not in TIMING_FIELDS:
+            assert from_file.summary[key] == value, key
+            assert from_dict.summary[key] == value, key
+    assert np.array_equal(from_file.true_pose, from_dict.true_pose)

@@ -201,7 +201,7 @@ class Robot:
         criterion: Criterion = "wrench-feasible",
         tension_min: Optional[ArrayLike] = None,
         tension_max: Optional[ArrayLike] = None,
-        metrics: Sequence[MetricName] = ...,
+        metrics: Optional[Sequence[MetricName]] = None,
     ) -> WorkspaceResult:
         """The workspace on the cell centres of ``bounds = (x0, x1, y0, y1, z0, z1)`` split
         into ``grid = (nx, ny, nz)`` cells, at one orientation (GIL released)."""
