@@ -2,24 +2,30 @@
 //! in Rust, printed as one JSON object.
 //!
 //! ```text
-//! cargo run --release -p cdpr-py --example rust_timing -- POSES.f64 QP.json [REPEAT]
+//! cargo run --release -p cdpr-py --example rust_timing -- POSES.f64 QP.json REPEAT GRID BOUNDS TAU_MAX
 //! ```
 //!
 //! `POSES.f64` holds k HRPCable poses (6 little-endian f64 each, row-major: what NumPy's
 //! `tofile` writes); `QP.json` is `{"H": [[..]], "lo": [..], "hi": [..], "d": [[..], ..]}`.
-//! Prints the best of `REPEAT` (default 5) rounds, in nanoseconds:
+//! `GRID` (`nx,ny,nz`), `BOUNDS` (`x0,x1,y0,y1,z0,z1`) and `TAU_MAX` give a static workspace
+//! map of HRPCable, as `cdpr workspace --tension-max TAU_MAX --grid GRID --bounds BOUNDS`
+//! computes it. Prints the best of `REPEAT` rounds, in nanoseconds:
 //!
 //! * `ik_rows_ns`: per pose, the loop behind the vectorised `Robot.ik` (`_cdpr::ik_rows`);
 //! * `ik_cable_geometry_ns`: per pose, `cable_geometry` on the `DynRobot` the CLI uses;
 //! * `ik_fixed_ns`: per pose, the same on the fixed-size `Robot<6, 8>` (no allocation);
-//! * `resolve_ns`: per `BoxQp::update_d` + `resolve(WarmStart::Previous)`.
+//! * `resolve_ns`: per `BoxQp::update_d` + `resolve(WarmStart::Previous)`;
+//! * `workspace_ns`: the whole map (`DynWorkspaceAnalyzer::evaluate_grid`, the model loaded).
 
 use std::time::Instant;
 
+use cdpr_kinematics::workspace::{
+    Criteria, DynWorkspaceAnalyzer, MetricSelection, OrientationSet, PoseGrid, PositionGrid,
+};
 use cdpr_kinematics::{KinematicModel, cable_geometry};
 use cdpr_model::{DynRobot, Robot, presets};
 use cdpr_qp::{BoxQp, QpSolver, WarmStart};
-use nalgebra::SVector;
+use nalgebra::{SVector, Vector3};
 
 fn best_of<F: FnMut()>(repeat: usize, count: usize, mut f: F) -> f64 {
     let mut best = f64::INFINITY;
@@ -33,10 +39,13 @@ fn best_of<F: FnMut()>(repeat: usize, count: usize, mut f: F) -> f64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [poses_path, qp_path, rest @ ..] = args.as_slice() else {
-        return Err("usage: rust_timing POSES.f64 QP.json [REPEAT]".into());
+    let [poses_path, qp_path, repeat, grid, bounds, tau_max] = args.as_slice() else {
+        return Err("usage: rust_timing POSES.f64 QP.json REPEAT GRID BOUNDS TAU_MAX".into());
     };
-    let repeat: usize = rest.first().map(|s| s.parse()).transpose()?.unwrap_or(5).max(1);
+    let repeat: usize = repeat.parse::<usize>()?.max(1);
+    let list = |text: &str| -> Result<Vec<f64>, std::num::ParseFloatError> {
+        text.split(',').map(str::parse).collect()
+    };
 
     let bytes = std::fs::read(poses_path)?;
     let poses: Vec<f64> = bytes
@@ -94,6 +103,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     });
 
+    let mut model = presets::hrpcable();
+    for c in &mut model.cables {
+        c.tension_max = tau_max.parse()?;
+    }
+    let counts: Vec<usize> = grid.split(',').map(str::parse).collect::<Result<_, _>>()?;
+    let b = list(bounds)?;
+    let positions =
+        PositionGrid::new([counts[0], counts[1], counts[2]], [b[0], b[1], b[2], b[3], b[4], b[5]])?;
+    let pose_grid = PoseGrid::new(positions, OrientationSet::single(Vector3::zeros()));
+    let analyzer = DynWorkspaceAnalyzer::new(
+        DynRobot::<6>::new(model)?,
+        Criteria::static_equilibrium(),
+        MetricSelection::default(),
+    )?;
+    // One untimed map first: it starts rayon's pool, which a long-running process (the
+    // Python interpreter after its first map) has already started.
+    let mut inside = analyzer.evaluate_grid(&pose_grid, None)?.inside_count;
+    let workspace_ns = best_of(repeat, 1, || {
+        inside = analyzer.evaluate_grid(&pose_grid, None).expect("a valid grid").inside_count;
+    });
+
     println!(
         "{}",
         serde_json::json!({
@@ -103,6 +133,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "ik_fixed_ns": ik_fixed_ns,
             "qp_n": n,
             "resolve_ns": resolve_ns,
+            "workspace_ns": workspace_ns,
+            "workspace_inside": inside,
         })
     );
     Ok(())

@@ -762,7 +762,11 @@ impl PyRobot {
                 .map_err(value_error)?;
             let positions = &map.grid.positions;
             let p = map.points();
-            let xyz = Array2::from_shape_fn((p, 3), |(k, j)| positions.position(k)[j]);
+            let mut xyz = Array2::zeros((p, 3));
+            for (k, mut row) in xyz.rows_mut().into_iter().enumerate() {
+                let position = positions.position(k);
+                row.assign(&numpy::ndarray::aview1(position.as_slice()));
+            }
             let values = PyDict::new(py);
             for (key, which) in &job.metrics {
                 let column = Array1::from_shape_fn(p, |k| {
