@@ -362,3 +362,47 @@ def test_long_calls_release_the_gil(robot):
     poses = np.tile(HOME, (200_000, 1))
     assert _progress_during(lambda: robot.ik(poses))
     assert _progress_during(lambda: cdpr.simulate(robot, "reduced", quick=True))
+
+
+def _public(obj):
+    return [name for name in dir(obj) if not name.startswith("_")]
+
+
+def test_every_public_function_has_a_docstring():
+    import inspect
+
+    missing = []
+    for module in (cdpr, cdpr.qp):
+        for name in _public(module):
+            value = getattr(module, name)
+            if inspect.ismodule(value) or name == "annotations":
+                continue
+            if not (value.__doc__ or "").strip():
+                missing.append(f"{module.__name__}.{name}")
+            if inspect.isclass(value) and not issubclass(value, BaseException):
+                for attr in _public(value):
+                    if not (getattr(value, attr).__doc__ or "").strip():
+                        missing.append(f"{module.__name__}.{name}.{attr}")
+    assert missing == []
+
+
+def test_the_stubs_name_every_item_of_the_extension():
+    import ast
+    from pathlib import Path
+
+    stub = ast.parse((Path(cdpr.__file__).parent / "_cdpr.pyi").read_text())
+    classes = {n.name: n for n in stub.body if isinstance(n, ast.ClassDef)}
+    functions = {n.name for n in stub.body if isinstance(n, ast.FunctionDef)}
+    for name in dir(cdpr._cdpr):
+        value = getattr(cdpr._cdpr, name)
+        if name.startswith("__"):
+            continue
+        if isinstance(value, type):
+            assert name in classes, name
+            members = {n.name for n in classes[name].body if isinstance(n, ast.FunctionDef)}
+            members |= {n.target.id for n in classes[name].body if isinstance(n, ast.AnnAssign)}
+            if not issubclass(value, BaseException):
+                for attr in _public(value):
+                    assert attr in members, f"{name}.{attr}"
+        elif callable(value):
+            assert name in functions, name

@@ -83,7 +83,7 @@ _SUMMARY_FIELDS = (
 )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SimulationResult:
     """One simulated run: the fields of its ``summary.json`` object as attributes (and the
     whole object as ``summary``), and the time series as NumPy arrays, one row per logged
