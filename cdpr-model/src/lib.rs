@@ -52,9 +52,17 @@
 //! of fixed sizes instead: see [`dispatch`] ([`FixedSizes`], [`fixed_sizes!`],
 //! [`StandardSizes`]).
 //!
-//! Features: `std` (default) adds the file formats ([`io`]) and the presets; `serde`
-//! derives the native file schema. Without `std` the geometry and dynamics build for
-//! `no_std` targets (nalgebra with `libm`).
+//! # Features
+//!
+//! * `std` (default): the standard library (`std::error::Error` for [`ModelError`]).
+//! * `serde`: `Serialize`/`Deserialize` and the native file schema ([`format`]); works
+//!   without `std`.
+//! * `formats` (default; implies `std` and `serde`): the model files ([`io`]: native
+//!   TOML/JSON, URDF, WireX, CASPR; toml, serde_json, roxmltree, urdf-rs) and the
+//!   [`presets`], which are TOML files compiled into the crate.
+//!
+//! With `default-features = false` the geometry and dynamics build for `no_std` targets
+//! with `alloc` (nalgebra with `libm`).
 #![no_std]
 #![forbid(unsafe_code)]
 
@@ -68,24 +76,26 @@ pub mod model;
 pub mod pattern;
 pub mod pose;
 pub mod robot;
+pub mod shape;
 
 #[cfg(feature = "serde")]
 pub mod format;
-#[cfg(feature = "std")]
+#[cfg(feature = "formats")]
 pub mod io;
-#[cfg(feature = "std")]
+#[cfg(feature = "formats")]
 pub mod presets;
 
 pub use dispatch::{FixedSizeVisitor, FixedSizes, StandardSizes, Visit};
-pub use error::{ErrorKind, ModelError, Result};
+pub use error::{ErrorKind, ModelError, Result, SingularityError};
 pub use model::{
-    Cable, CableProperties, Platform, PlatformShape, Pulley, RobotModel, STANDARD_GRAVITY, Winch,
+    Cable, CableProperties, DefaultedField, Platform, Pulley, RobotModel, STANDARD_GRAVITY, Winch,
 };
 pub use pattern::MotionPattern;
 pub use robot::{
     CableAllocator, CablePoints, CableVector, DynRobot, DynamicsTerms, GenericRobot, PlatformFrame,
     Robot, Robot3, SpatialRobot, WrenchMatrix, solve_spd,
 };
+pub use shape::{Shape, ShapeProblem};
 
 /// The README's examples, compiled and run as doctests.
 #[cfg(doctest)]

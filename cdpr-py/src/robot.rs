@@ -4,7 +4,7 @@
 //! command line calls (`src/cli/kinematics.rs`, `src/cli/workspace.rs`), with its defaults.
 
 use cdpr_kinematics::workspace::{
-    Criteria, DynWorkspaceAnalyzer, InterferenceOptions, Metric, MetricSelection, OrientationSet,
+    Criteria, DynWorkspaceAnalyzer, InterferenceSettings, Metric, MetricSelection, OrientationSet,
     PoseGrid, PositionGrid,
 };
 use cdpr_kinematics::{
@@ -299,10 +299,9 @@ fn criteria<const N: usize>(name: &str) -> PyResult<Criteria<N>> {
     match name.replace('_', "-").as_str() {
         "wrench-feasible" => Ok(Criteria::static_equilibrium()),
         "wrench-closure" => Ok(Criteria::wrench_closure()),
-        "interference" => Ok(Criteria::interference_free(InterferenceOptions {
-            platform_obstacle: false,
-            ..Default::default()
-        })),
+        "interference" => Ok(Criteria::interference_free(
+            InterferenceSettings::default().platform_obstacle(false),
+        )),
         _ => Err(value_error(format!(
             "`criterion` = {name:?}: expected \"wrench-feasible\", \"wrench-closure\" or \"interference\""
         ))),

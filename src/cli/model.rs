@@ -8,7 +8,7 @@ use cdpr_model::io;
 use clap::Subcommand;
 use serde_json::Value;
 
-use super::{CmdResult, to_json};
+use super::{CliResult, to_json};
 
 /// `cdpr model ...`
 #[derive(Debug, Subcommand)]
@@ -20,7 +20,8 @@ pub enum ModelCommand {
         #[arg(long)]
         robot: String,
     },
-    /// Check a model file: exit 0 with a one-line summary, or 2 with the error.
+    /// Check a model file: exit 0 with a one-line summary (and a warning line naming the
+    /// numbers the file does not give, filled in with defaults), or 2 with the error.
     Validate {
         /// The robot spec, as for `--robot`.
         path: String,
@@ -34,9 +35,12 @@ pub enum ModelCommand {
     },
 }
 
-/// Loads a `--robot` spec, with the error as a message.
-pub fn load_robot(spec: &str) -> Result<RobotModel, String> {
-    io::load_spec(spec).map_err(|e| e.to_string())
+/// Loads a `--robot` spec (a preset name, a model file, a CASPR directory or pair).
+///
+/// # Errors
+/// The model's error, naming the file and field.
+pub fn load_robot(spec: &str) -> CliResult<RobotModel> {
+    Ok(io::load_spec(spec)?)
 }
 
 /// The JSON of `cdpr model show`: the native schema (`name`, `motion_pattern`, `cables`
@@ -55,24 +59,56 @@ pub fn model_json(model: &RobotModel) -> Value {
     v
 }
 
+/// The warning about the numbers `model`'s file did not give and that were filled in with
+/// defaults (an importer's winch, rope or maximum tension), naming each with its value;
+/// `None` when there are none.
+pub fn defaults_warning(model: &RobotModel) -> Option<String> {
+    if model.defaulted.is_empty() {
+        return None;
+    }
+    let fields: Vec<String> =
+        model.defaulted.iter().map(|f| format!("{} = {}", f.name(), f.value(model))).collect();
+    Some(format!(
+        "warning: {}: not in the file, defaults used: {} (edit a native copy, from `cdpr model \
+         convert`, to give the robot's own)",
+        model.name,
+        fields.join(", ")
+    ))
+}
+
 /// Runs a `cdpr model` subcommand.
-pub fn run(cmd: &ModelCommand) -> CmdResult {
+///
+/// # Errors
+/// The model could not be loaded or written.
+pub fn run(cmd: &ModelCommand) -> CliResult {
     match cmd {
-        ModelCommand::Show { robot } => to_json(&model_json(&load_robot(robot)?)),
+        ModelCommand::Show { robot } => {
+            let m = load_robot(robot)?;
+            // On stderr: stdout stays the model's JSON.
+            if let Some(warning) = defaults_warning(&m) {
+                eprintln!("{warning}");
+            }
+            to_json(&model_json(&m))
+        }
         ModelCommand::Validate { path } => {
             let m = load_robot(path)?;
-            Ok(format!(
+            let mut text = format!(
                 "ok: {} ({}, n = {}, m = {} cables, platform {} kg)",
                 m.name,
                 m.motion_pattern,
                 m.dof(),
                 m.cable_count(),
                 m.platform.mass
-            ))
+            );
+            if let Some(warning) = defaults_warning(&m) {
+                text.push('\n');
+                text.push_str(&warning);
+            }
+            Ok(text)
         }
         ModelCommand::Convert { input, output } => {
             let m = load_robot(input)?;
-            io::save(&m, Path::new(output)).map_err(|e| e.to_string())?;
+            io::save(&m, Path::new(output))?;
             Ok(format!("wrote {output}"))
         }
     }

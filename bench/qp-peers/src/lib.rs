@@ -1,7 +1,7 @@
 //! Peer-solver benchmarks for cdpr-qp (not published).
 //!
 //! This crate keeps Clarabel and OSQP out of the default build: it holds the
-//! MPC scenario generator, a high-accuracy reference, thin wrappers around
+//! generator of MPC-like QP sequences, a high-accuracy reference, thin wrappers around
 //! the peer solvers, a criterion bench (`benches/peers.rs`) and the
 //! `qp_compare` example that prints the comparison table.
 
@@ -9,28 +9,9 @@ use std::time::Instant;
 
 use cdpr_qp::{BoxQp, Method, Settings, Simd, WarmStart};
 
-/// SplitMix64: seedable and dependency-free.
-#[derive(Debug, Clone)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> Self {
-        Self(seed ^ 0x9e37_79b9_7f4a_7c15)
-    }
-    /// Uniform in `[0, 1)`.
-    pub fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in `[a, b)`.
-    pub fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.unit()
-    }
-}
+/// The workspace's one seeded generator (`cdpr-rng`): the scenarios are the same on every
+/// platform.
+pub use cdpr_rng::Rng;
 
 /// One MPC period: a new `H` (column-major) and `d`.
 #[derive(Debug, Clone)]
@@ -51,7 +32,7 @@ pub struct Period {
 /// `d` tracks the wrench of a moving tension profile that leaves
 /// `[100, 400]` N part of the time, plus a pull of weight `r` to 250 N.
 #[derive(Debug, Clone)]
-pub struct Scenario {
+pub struct QpSequence {
     /// Number of variables.
     pub n: usize,
     /// Lower bounds (100 N).
@@ -62,7 +43,7 @@ pub struct Scenario {
     pub periods: Vec<Period>,
 }
 
-impl Scenario {
+impl QpSequence {
     /// Builds `periods` QPs for a horizon of `horizon` steps (`n = 8 horizon`).
     pub fn mpc(horizon: usize, periods: usize, kappa: f64, seed: u64) -> Self {
         let (m, n) = (6 * horizon, 8 * horizon);
@@ -237,7 +218,7 @@ pub struct Timed {
     pub iterations: usize,
 }
 
-/// A solver that can be run over a [`Scenario`].
+/// A solver that can be run over a [`QpSequence`].
 pub trait Peer {
     /// Display name.
     fn name(&self) -> String;
@@ -479,7 +460,7 @@ impl Peer for Osqp {
     }
 }
 
-/// Summary statistics of one solver over one scenario.
+/// Summary statistics of one solver over one QP sequence.
 #[derive(Debug, Clone)]
 pub struct Row {
     /// Solver name.
@@ -496,11 +477,11 @@ pub struct Row {
     pub max_err: f64,
 }
 
-/// Runs `peer` over the scenario `repeats` times (timings pooled) and
+/// Runs `peer` over the QP sequence `repeats` times (timings pooled) and
 /// compares with the references. The first period of each pass is a jump
 /// back to the start of the trajectory (a cold start in effect) and is left
 /// out of the timing statistics, not of the error.
-pub fn run(peer: &mut dyn Peer, sc: &Scenario, refs: &[Vec<f64>], repeats: usize) -> Row {
+pub fn run(peer: &mut dyn Peer, sc: &QpSequence, refs: &[Vec<f64>], repeats: usize) -> Row {
     let mut times = Vec::new();
     let mut iters = 0usize;
     let mut err = 0.0f64;

@@ -4,16 +4,26 @@
 
 use std::sync::Mutex;
 
-use crate::workspace_support::{Lcg, model, null_vector, planar_four_cable, suspended_four_cable};
+use crate::common::Rng;
+use crate::workspace_support::{model, null_vector, planar_four_cable, suspended_four_cable};
 use cdpr_kinematics::workspace::{
-    Criteria, InterferenceOptions, LengthLimits, MetricSelection, OrientationSet, PoseGrid,
+    Criteria, InterferenceSettings, LengthLimits, MetricSelection, OrientationSet, PoseGrid,
     PositionGrid, Progress, StaticsSolver, WorkspaceAnalyzer, WorkspaceError, pose_vector,
 };
 use cdpr_model::{Cable, MotionPattern, Robot, presets};
 use nalgebra::{DMatrix, SVector, Vector3};
 
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+/// Runs `f` on a rayon pool of `threads` threads (feature `parallel`), else on this thread.
+fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        let _ = threads;
+        f()
+    }
 }
 
 fn hrpcable_260() -> Robot<6, 8> {
@@ -25,7 +35,7 @@ fn hrpcable_260() -> Robot<6, 8> {
 #[test]
 fn membership_is_invariant_to_grid_order_and_thread_count() {
     let criteria = Criteria {
-        interference: Some(InterferenceOptions::default()),
+        interference: Some(InterferenceSettings::default()),
         ..Criteria::static_equilibrium()
     };
     let analyzer =
@@ -36,9 +46,9 @@ fn membership_is_invariant_to_grid_order_and_thread_count() {
         PositionGrid::new([13, 5, 11], [-3.0, 3.0, -1.2, 1.2, 0.2, 2.6]).unwrap(),
         orientations,
     );
-    let one = pool(1).install(|| analyzer.evaluate_grid(&grid, None)).unwrap();
-    let two = pool(2).install(|| analyzer.evaluate_grid(&grid, None)).unwrap();
-    let three = pool(3).install(|| analyzer.evaluate_grid(&grid, None)).unwrap();
+    let one = with_threads(1, || analyzer.evaluate_grid(&grid, None)).unwrap();
+    let two = with_threads(2, || analyzer.evaluate_grid(&grid, None)).unwrap();
+    let three = with_threads(3, || analyzer.evaluate_grid(&grid, None)).unwrap();
     assert_eq!(one.inside, two.inside);
     assert_eq!(one.inside, three.inside);
     assert_eq!(one.reports, two.reports);
@@ -56,13 +66,13 @@ fn membership_is_invariant_to_grid_order_and_thread_count() {
         })
         .collect();
     let mut order: Vec<usize> = (0..poses.len()).collect();
-    let mut rng = Lcg(3);
+    let mut rng = Rng::new(3);
     for i in (1..order.len()).rev() {
-        let j = (rng.next() * (i + 1) as f64) as usize;
+        let j = (rng.uniform() * (i + 1) as f64) as usize;
         order.swap(i, j);
     }
     let shuffled: Vec<_> = order.iter().map(|&k| poses[k]).collect();
-    let reports = pool(2).install(|| analyzer.evaluate_poses(&shuffled)).unwrap();
+    let reports = with_threads(2, || analyzer.evaluate_poses(&shuffled)).unwrap();
     for (pos, &k) in order.iter().enumerate() {
         assert_eq!(reports[pos].inside, one.reports[k].inside, "pose {k}");
     }
@@ -196,7 +206,24 @@ fn grids_that_do_not_fit_are_errors() {
     ));
     assert!(matches!(
         PositionGrid::new([2, 2, 2], [0.0, f64::NAN, 0.0, 1.0, 0.0, 1.0]),
-        Err(WorkspaceError::NonFinite { .. })
+        Err(WorkspaceError::NonFinite { field: "bounds.x1", index: None, .. })
+    ));
+    let crossed = PositionGrid::new([2, 2, 2], [0.0, 1.0, 1.0, 0.0, 0.0, 1.0]).unwrap_err();
+    assert_eq!(
+        crossed.to_string(),
+        "grid axis y over [1, 0] with 2 points: the lower bound exceeds the upper bound"
+    );
+    assert!(matches!(
+        OrientationSet::new(vec![Vector3::zeros(), Vector3::new(0.0, f64::NAN, 0.0)]),
+        Err(WorkspaceError::NonFinite { field: "orientation.beta", index: Some(1), .. })
+    ));
+    assert!(matches!(
+        OrientationSet::grid(Vector3::zeros(), Vector3::zeros(), [1, 0, 1]),
+        Err(WorkspaceError::NoOrientations { axis: Some(1) })
+    ));
+    assert!(matches!(
+        OrientationSet::new(vec![]),
+        Err(WorkspaceError::NoOrientations { axis: None })
     ));
     let planar = WorkspaceAnalyzer::new(
         Robot::<3, 4>::new(planar_four_cable(1.0, 1.0, 50.0)).unwrap(),
@@ -214,7 +241,18 @@ fn grids_that_do_not_fit_are_errors() {
         PositionGrid::new([3, 3, 1], [-0.5, 0.5, -0.5, 0.5, 0.0, 0.0]).unwrap(),
         OrientationSet::single(Vector3::new(0.1, 0.0, 0.0)),
     );
-    assert!(matches!(planar.evaluate_grid(&tilted, None), Err(WorkspaceError::Pattern(_))));
+    let err = planar.evaluate_grid(&tilted, None).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            WorkspaceError::Orientation {
+                pattern: MotionPattern::Planar,
+                angles: [0.1, 0.0, 0.0],
+                ..
+            }
+        ),
+        "{err}"
+    );
     let suspended = WorkspaceAnalyzer::new(
         Robot::<3, 4>::new(suspended_four_cable(1.0, 1.0, 50.0)).unwrap(),
         Criteria::static_equilibrium(),
@@ -225,11 +263,18 @@ fn grids_that_do_not_fit_are_errors() {
         PositionGrid::new([3, 3, 3], [-0.5, 0.5, -0.5, 0.5, 0.5, 1.0]).unwrap(),
         OrientationSet::single(Vector3::new(0.0, 0.0, 0.3)),
     );
-    assert!(matches!(suspended.evaluate_grid(&rotated, None), Err(WorkspaceError::Pattern(_))));
-    let mut ev = suspended.evaluator();
     assert!(matches!(
-        ev.evaluate(&SVector::<f64, 3>::new(0.0, f64::INFINITY, 1.0)),
-        Err(WorkspaceError::NonFinite { .. })
+        suspended.evaluate_grid(&rotated, None),
+        Err(WorkspaceError::Orientation { .. })
+    ));
+    let mut ev = suspended.evaluator();
+    let err = ev.evaluate(&SVector::<f64, 3>::new(0.0, f64::INFINITY, 1.0)).unwrap_err();
+    assert!(matches!(err, WorkspaceError::NonFinite { field: "pose", index: Some(1), .. }));
+    assert_eq!(err.to_string(), "`pose[1]` = inf is not finite");
+    // A pose vector of another pattern's size.
+    assert!(matches!(
+        pose_vector::<6>(MotionPattern::Planar, &Vector3::zeros(), &Vector3::zeros()),
+        Err(WorkspaceError::Dimension { field: "pose", expected: 3, got: 6 })
     ));
 }
 
