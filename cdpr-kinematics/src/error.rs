@@ -81,8 +81,18 @@ pub enum KinematicsError {
         /// What was expected.
         reason: &'static str,
     },
-    /// Tension limits with `tau_min > tau_max` or a negative minimum.
-    #[error("cable {}: invalid tension limits [{min}, {max}] N (need 0 <= min <= max)", .cable + 1)]
+    /// A tension limit that is NaN, infinite or negative.
+    #[error("`{field}[{cable}]` = {value} must be a finite non-negative tension (N)")]
+    InvalidTension {
+        /// `"tension_min"` or `"tension_max"`.
+        field: &'static str,
+        /// 0-based cable index.
+        cable: usize,
+        /// The limit (N).
+        value: f64,
+    },
+    /// Tension limits with `tension_min > tension_max` for a cable.
+    #[error("cable {}: `tension_min` = {min} N exceeds `tension_max` = {max} N", .cable + 1)]
     InvalidLimits {
         /// 0-based cable index.
         cable: usize,
@@ -99,6 +109,14 @@ pub enum KinematicsError {
         /// Expected length.
         expected: usize,
         /// Given length.
+        got: usize,
+    },
+    /// An external wrench with neither 6 spatial components nor the robot's n.
+    #[error("`wrench`: expected 6 values (fx, fy, fz, mx, my, mz) or {n}, got {got}")]
+    WrenchComponents {
+        /// The robot's degrees of freedom n.
+        n: usize,
+        /// The number of components given.
         got: usize,
     },
     /// A method that does not apply to this robot (for example the barycentric method

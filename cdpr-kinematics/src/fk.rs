@@ -322,6 +322,55 @@ impl ForwardKinematics {
         (c < cost).then_some((x_new, geometry, r, c))
     }
 
+    /// The pose whose cable lengths best match `lengths` when no guess is known: the
+    /// solve from each of [`default_fk_starts`] in turn, stopping at the first that
+    /// converges, else the start with the smallest residual (`cdpr fk` without
+    /// `--guess`, `Robot.fk` in Python).
+    ///
+    /// Fails as [`solve`](Self::solve) does, with the first start's error, when no start
+    /// could be solved from.
+    ///
+    /// ```
+    /// use cdpr_kinematics::{ForwardKinematics, KinematicModel, cable_lengths};
+    /// use cdpr_model::{presets, Robot};
+    /// use nalgebra::SVector;
+    ///
+    /// let robot = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
+    /// let truth = SVector::<f64, 6>::new(-1.0, 0.5, 1.4, 0.05, 0.0, -0.1);
+    /// let lengths = cable_lengths(&robot, KinematicModel::Point, &truth).unwrap();
+    /// let fk = ForwardKinematics::new(KinematicModel::Point);
+    /// let sol = fk.solve_from_default_starts(&robot, &lengths).unwrap();
+    /// assert!(sol.converged() && (sol.pose - truth).amax() < 1e-7);
+    /// ```
+    pub fn solve_from_default_starts<const N: usize, M: Dim>(
+        &self,
+        robot: &GenericRobot<N, M>,
+        lengths: &CableVector<M>,
+    ) -> Result<FkSolution<N>>
+    where
+        DefaultAllocator: CableAllocator<N, M>,
+    {
+        let [first, rest @ ..] = default_fk_starts(robot);
+        let mut best = self.solve(robot, lengths, &first);
+        for start in rest {
+            if matches!(&best, Ok(sol) if sol.converged()) {
+                break;
+            }
+            // A later start replaces the best one only if it ranks strictly higher:
+            // converged first, then the smaller residual; a later error is not reported.
+            match (self.solve(robot, lengths, &start), &best) {
+                (Ok(sol), Ok(held))
+                    if (sol.converged(), -sol.residual) > (held.converged(), -held.residual) =>
+                {
+                    best = Ok(sol);
+                }
+                (Ok(sol), Err(_)) => best = Ok(sol),
+                _ => {}
+            }
+        }
+        best
+    }
+
     /// Forward kinematics from motor angles `q` through the winch model.
     pub fn solve_from_motor_angles<const N: usize, M: Dim>(
         &self,
@@ -337,6 +386,37 @@ impl ForwardKinematics {
         check_len("winch", winch.length_ref.len(), robot.cable_count())?;
         check_finite("motor_angles", motor_angles.iter())?;
         self.solve(robot, &winch.lengths(motor_angles), guess)
+    }
+}
+
+/// The start poses of [`ForwardKinematics::solve_from_default_starts`]: the centroid of the
+/// drawing points with zero rotation, then 1 m below and 1 m above it. When the drawing
+/// points are all at one height (a suspended robot, whose platform hangs below them) the
+/// order is below, above, centroid. Planar robots start at the centroid's `(x, y)` with
+/// `theta = 0`, three times.
+pub fn default_fk_starts<const N: usize, M: Dim>(robot: &GenericRobot<N, M>) -> [SVector<f64, N>; 3]
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    let anchors = robot.anchors();
+    let centroid = anchors.iter().sum::<nalgebra::Vector3<f64>>() / robot.cable_count() as f64;
+    let (zmin, zmax) = anchors
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.z), b.max(p.z)));
+    let planar = robot.motion_pattern() == MotionPattern::Planar;
+    let at = |dz: f64| {
+        let mut x = SVector::<f64, N>::zeros();
+        x[0] = centroid.x;
+        x[1] = centroid.y;
+        if !planar {
+            x[2] = centroid.z + dz;
+        }
+        x
+    };
+    if !planar && zmax - zmin < 1e-6 {
+        [at(-1.0), at(1.0), at(0.0)]
+    } else {
+        [at(0.0), at(-1.0), at(1.0)]
     }
 }
 

@@ -127,7 +127,7 @@ pub use equilibrium::{equilibrium_tensions, null_space_step};
 pub use error::{KinematicsError, Result};
 pub use fk::{
     DynWinchCalibration, FkSettings, FkSolution, FkStatus, ForwardKinematics,
-    GenericWinchCalibration, WinchCalibration, estimate_twist,
+    GenericWinchCalibration, WinchCalibration, default_fk_starts, estimate_twist,
 };
 pub use ik::{
     CableGeometry, DynCableGeometry, GenericCableGeometry, KinematicModel, cable_geometry,
@@ -136,6 +136,7 @@ pub use ik::{
 pub use tension::{
     DynTdResult, DynTdSettings, DynTensionDistribution, GenericTdResult, GenericTdSettings,
     GenericTensionDistribution, TdMethod, TdResult, TdSettings, TdStatus, TensionDistribution,
+    check_tension_limits, external_wrench,
 };
 pub use trajectory::{
     FixedStepSamples, PointToPoint, Reference, TrajectorySample, WaypointPath, WaypointPathBuilder,

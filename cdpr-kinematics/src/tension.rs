@@ -427,7 +427,7 @@ where
         check_len("tau_max", tau_max.len(), m)?;
         check_finite("w", w.iter())?;
         check_finite("W", wrench_matrix.iter())?;
-        check_limits(tau_min, tau_max)?;
+        check_tension_limits(tau_min.as_slice(), tau_max.as_slice())?;
         let raw = match self.method {
             TdMethod::ClosedForm => closed_form(w, wrench_matrix, tau_min, tau_max),
             TdMethod::ImprovedClosedForm => self.improved(w, wrench_matrix, tau_min, tau_max),
@@ -759,18 +759,72 @@ fn check_supported(method: TdMethod, n: usize, m: usize) -> Result<()> {
     Err(KinematicsError::Unsupported { method: method.name(), n, m, reason })
 }
 
-fn check_limits<M: Dim>(lo: &CableVector<M>, hi: &CableVector<M>) -> Result<()>
-where
-    DefaultAllocator: Allocator<M>,
-{
-    check_finite("tau_min", lo.iter())?;
-    check_finite("tau_max", hi.iter())?;
-    for i in 0..lo.len() {
-        if lo[i] < 0.0 || lo[i] > hi[i] {
-            return Err(KinematicsError::InvalidLimits { cable: i, min: lo[i], max: hi[i] });
+/// Checks tension limits cable by cable, in the order of the cables: the minimum finite
+/// and non-negative, then the maximum, then `tension_min <= tension_max`. The check of
+/// [`GenericTensionDistribution::distribute`], public so that a caller taking limits from
+/// a user (the `cdpr td` command, the Python package) reports the same faults.
+///
+/// # Errors
+/// [`KinematicsError::Dimension`] for lists of different lengths,
+/// [`KinematicsError::InvalidTension`] for a NaN, infinite or negative limit,
+/// [`KinematicsError::InvalidLimits`] for crossed limits; each names the first cable at
+/// fault.
+///
+/// ```
+/// use cdpr_kinematics::{KinematicsError, check_tension_limits};
+/// assert!(check_tension_limits(&[10.0, 10.0], &[300.0, 300.0]).is_ok());
+/// assert_eq!(
+///     check_tension_limits(&[10.0, 400.0], &[300.0, 300.0]),
+///     Err(KinematicsError::InvalidLimits { cable: 1, min: 400.0, max: 300.0 })
+/// );
+/// ```
+pub fn check_tension_limits(tension_min: &[f64], tension_max: &[f64]) -> Result<()> {
+    check_len("tension_max", tension_max.len(), tension_min.len())?;
+    for (cable, (&min, &max)) in tension_min.iter().zip(tension_max).enumerate() {
+        for (field, value) in [("tension_min", min), ("tension_max", max)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(KinematicsError::InvalidTension { field, cable, value });
+            }
+        }
+        if min > max {
+            return Err(KinematicsError::InvalidLimits { cable, min, max });
         }
     }
     Ok(())
+}
+
+/// The external wrench `w` on the platform (`W tau + w = 0`) from `components`: 6 spatial
+/// components `fx, fy, fz, mx, my, mz` (N, N m), projected on the robot's motion pattern,
+/// or the pattern's own n (`fx, fy, mz` for planar robots, `fx, fy, fz` for translational
+/// ones). How `cdpr td --wrench` and the Python package read a wrench.
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`] for a NaN or infinite component,
+/// [`KinematicsError::WrenchComponents`] for a count other than 6 and n.
+///
+/// ```
+/// use cdpr_kinematics::external_wrench;
+/// use cdpr_model::{presets, DynRobot};
+///
+/// let planar = DynRobot::<3>::new(presets::planar4()).unwrap();
+/// let w = external_wrench(&planar, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
+/// assert_eq!(w.as_slice(), &[1.0, 2.0, 6.0]);
+/// assert_eq!(external_wrench(&planar, &[1.0, 2.0, 6.0]).unwrap(), w);
+/// assert!(external_wrench(&planar, &[1.0; 4]).is_err());
+/// ```
+pub fn external_wrench<const N: usize, M: Dim>(
+    robot: &GenericRobot<N, M>,
+    components: &[f64],
+) -> Result<SVector<f64, N>>
+where
+    DefaultAllocator: CableAllocator<N, M>,
+{
+    check_finite("wrench", components)?;
+    match components.len() {
+        6 => Ok(robot.project(&SVector::<f64, 6>::from_column_slice(components))),
+        n if n == N => Ok(SVector::<f64, N>::from_column_slice(components)),
+        got => Err(KinematicsError::WrenchComponents { n: N, got }),
+    }
 }
 
 /// The largest amount by which `tau` leaves `[lo, hi]` (0 inside; infinite for NaN).

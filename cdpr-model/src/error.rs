@@ -222,3 +222,50 @@ impl From<SingularityError> for ModelError {
 
 /// Shorthand for results of this crate.
 pub type Result<T, E = ModelError> = core::result::Result<T, E>;
+
+/// An error and its sources, outermost first: the chain the `cdpr` command line prints as
+/// `error:` and `caused by:` lines, and the Python package joins into one message.
+///
+/// ```
+/// use cdpr_model::error::{ErrorChain, error_chain};
+///
+/// #[derive(Debug)]
+/// struct Outer(std::io::Error);
+/// impl std::fmt::Display for Outer {
+///     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+///         f.write_str("scenario.toml: cannot be read")
+///     }
+/// }
+/// impl std::error::Error for Outer {
+///     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+///         Some(&self.0)
+///     }
+/// }
+///
+/// let e = Outer(std::io::Error::other("no such file"));
+/// let lines: Vec<String> = error_chain(&e).map(|e| e.to_string()).collect();
+/// assert_eq!(lines, ["scenario.toml: cannot be read", "no such file"]);
+/// assert_eq!(ErrorChain(&e).to_string(), "scenario.toml: cannot be read: no such file");
+/// ```
+pub fn error_chain<'a>(
+    error: &'a dyn core::error::Error,
+) -> impl Iterator<Item = &'a dyn core::error::Error> {
+    core::iter::successors(Some(error), |e| e.source().map(|s| s as &dyn core::error::Error))
+}
+
+/// Shows an error and its sources on one line, `outer: cause: root cause` (each message
+/// once, as [`error_chain`] lists them).
+#[derive(Debug, Clone, Copy)]
+pub struct ErrorChain<'a>(pub &'a dyn core::error::Error);
+
+impl fmt::Display for ErrorChain<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (k, e) in error_chain(self.0).enumerate() {
+            if k > 0 {
+                f.write_str(": ")?;
+            }
+            write!(f, "{e}")?;
+        }
+        Ok(())
+    }
+}

@@ -4,12 +4,12 @@
 //! command line calls (`src/cli/kinematics.rs`, `src/cli/workspace.rs`), with its defaults.
 
 use cdpr_kinematics::workspace::{
-    Criteria, DynWorkspaceAnalyzer, InterferenceSettings, Metric, MetricSelection, OrientationSet,
-    PoseGrid, PositionGrid,
+    CriterionKind, DynWorkspaceAnalyzer, Metric, MetricSelection, OrientationSet, PoseGrid,
+    PositionGrid,
 };
 use cdpr_kinematics::{
     DynTensionDistribution, FkSolution, ForwardKinematics, KinematicModel, KinematicsError,
-    TdMethod, cable_geometry,
+    TdMethod, cable_geometry, check_tension_limits, external_wrench,
 };
 use cdpr_model::{DynRobot, MotionPattern, RobotModel};
 use nalgebra::{DVector, SVector, Vector3};
@@ -136,38 +136,6 @@ pub fn ik_rows<const N: usize>(
     Ok(())
 }
 
-/// Default FK starts: the centroid of the drawing points (zero rotation), then 1 m below
-/// and above; below first when the drawing points are all at one height (suspended robots).
-/// The rule of `cdpr fk` without `--guess` (`src/cli/kinematics.rs`), which the facade keeps
-/// private; the tests compare the two.
-fn default_guesses<const N: usize>(robot: &DynRobot<N>) -> [SVector<f64, N>; 3] {
-    let anchors = robot.anchors();
-    let centroid = anchors.iter().sum::<Vector3<f64>>() / robot.cable_count() as f64;
-    let (zmin, zmax) = anchors
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.z), b.max(p.z)));
-    let at = |dz: f64| {
-        let mut x = SVector::<f64, N>::zeros();
-        match robot.motion_pattern() {
-            MotionPattern::Planar => {
-                x[0] = centroid.x;
-                x[1] = centroid.y;
-            }
-            MotionPattern::Spatial | MotionPattern::Translational => {
-                x[0] = centroid.x;
-                x[1] = centroid.y;
-                x[2] = centroid.z + dz;
-            }
-        }
-        x
-    };
-    if robot.motion_pattern() != MotionPattern::Planar && zmax - zmin < 1e-6 {
-        [at(-1.0), at(1.0), at(0.0)]
-    } else {
-        [at(0.0), at(-1.0), at(1.0)]
-    }
-}
-
 /// The solve of `cdpr fk`: from `guess`, or the best of the default starts.
 fn fk_solve<const N: usize>(
     robot: &DynRobot<N>,
@@ -176,32 +144,11 @@ fn fk_solve<const N: usize>(
     model: KinematicModel,
 ) -> PyResult<FkSolution<N>> {
     let fk = ForwardKinematics::new(model);
-    if let Some(guess) = guess {
-        return fk.solve(robot, lengths, &guess).map_err(kin_error);
+    match guess {
+        Some(guess) => fk.solve(robot, lengths, &guess),
+        None => fk.solve_from_default_starts(robot, lengths),
     }
-    let mut best: Option<FkSolution<N>> = None;
-    let mut first_error = None;
-    for guess in default_guesses(robot) {
-        match fk.solve(robot, lengths, &guess) {
-            Ok(sol) => {
-                let better = best.as_ref().is_none_or(|b| {
-                    (sol.converged(), -sol.residual) > (b.converged(), -b.residual)
-                });
-                if better {
-                    best = Some(sol);
-                }
-                if sol.converged() {
-                    break;
-                }
-            }
-            Err(e) => first_error = first_error.or(Some(e)),
-        }
-    }
-    match (best, first_error) {
-        (Some(sol), _) => Ok(sol),
-        (None, Some(e)) => Err(kin_error(e)),
-        (None, None) => Err(value_error("no start pose")),
-    }
+    .map_err(kin_error)
 }
 
 /// The tension method from its name (`qp`, `closed-form`, `improved-closed-form`,
@@ -222,55 +169,27 @@ fn tension_limits(
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
     let m = robot_min.len();
     let lo = match tension_min {
-        Some(v) => per_cable_limit(v, "tension_min", m)?,
+        Some(v) => per_cable(v, "tension_min", m)?,
         None => robot_min.to_vec(),
     };
     let hi = match tension_max {
-        Some(v) => per_cable_limit(v, "tension_max", m)?,
+        Some(v) => per_cable(v, "tension_max", m)?,
         None => robot_max.to_vec(),
     };
-    for i in 0..m {
-        if lo[i] > hi[i] {
-            return Err(value_error(format!(
-                "cable {}: `tension_min` {} exceeds `tension_max` {}",
-                i + 1,
-                lo[i],
-                hi[i]
-            )));
-        }
-    }
+    check_tension_limits(&lo, &hi).map_err(kin_error)?;
     Ok((lo, hi))
 }
 
-fn per_cable_limit(v: &Bound<'_, PyAny>, field: &str, m: usize) -> PyResult<Vec<f64>> {
-    let values = per_cable(v, field, m)?;
-    if let Some((i, x)) = values.iter().enumerate().find(|(_, x)| **x < 0.0) {
-        return Err(value_error(format!(
-            "`{field}[{i}]` = {x} must be a finite non-negative tension (N)"
-        )));
-    }
-    Ok(values)
-}
-
-/// The external wrench of `cdpr td --wrench`: 6 spatial components projected on the
-/// pattern, or the pattern's N.
-fn external_wrench<const N: usize>(
+/// The `wrench` argument of `Robot.tension_distribution` (default: the gravity wrench), read
+/// as `cdpr td --wrench` reads it ([`external_wrench`]).
+fn wrench_arg<const N: usize>(
     robot: &DynRobot<N>,
     x: &SVector<f64, N>,
     wrench: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<SVector<f64, N>> {
     let Some(w) = wrench else { return Ok(robot.gravity_wrench(x)) };
     let v = vector(w, "wrench", None, "fx, fy, fz, mx, my, mz")?;
-    if v.len() == 6 {
-        Ok(robot.project(&SVector::<f64, 6>::from_column_slice(&v)))
-    } else if v.len() == N {
-        Ok(SVector::<f64, N>::from_column_slice(&v))
-    } else {
-        Err(value_error(format!(
-            "`wrench`: expected 6 values (fx, fy, fz, mx, my, mz) or {N}, got {}",
-            v.len()
-        )))
-    }
+    external_wrench(robot, &v).map_err(kin_error)
 }
 
 /// The orientation argument of `cdpr workspace --orientation`.
@@ -294,41 +213,28 @@ fn orientation(pattern: MotionPattern, obj: Option<&Bound<'_, PyAny>>) -> PyResu
     }
 }
 
-/// The criteria and metric selection of a workspace map: those of `cdpr workspace`.
-fn criteria<const N: usize>(name: &str) -> PyResult<Criteria<N>> {
-    match name.replace('_', "-").as_str() {
-        "wrench-feasible" => Ok(Criteria::static_equilibrium()),
-        "wrench-closure" => Ok(Criteria::wrench_closure()),
-        "interference" => Ok(Criteria::interference_free(
-            InterferenceSettings::default().platform_obstacle(false),
-        )),
-        _ => Err(value_error(format!(
-            "`criterion` = {name:?}: expected \"wrench-feasible\", \"wrench-closure\" or \"interference\""
-        ))),
-    }
+/// The workspace criterion of a name (`wrench-feasible`, `wrench-closure`,
+/// `interference`), as `cdpr workspace --criterion`.
+fn criterion_kind(name: &str) -> PyResult<CriterionKind> {
+    CriterionKind::from_name(name).ok_or_else(|| {
+        let names: Vec<String> =
+            CriterionKind::ALL.iter().map(|k| format!("{:?}", k.name())).collect();
+        value_error(format!("`criterion` = {name:?}: expected one of {}", names.join(", ")))
+    })
 }
 
-const METRIC_NAMES: [&str; 4] =
-    ["capacity_margin", "tension_margin", "condition_number", "min_cable_distance"];
-
 fn metric(name: &str) -> PyResult<Metric> {
-    match name.replace('-', "_").as_str() {
-        "capacity_margin" => Ok(Metric::CapacityMargin),
-        "tension_margin" => Ok(Metric::TensionMargin),
-        "condition_number" => Ok(Metric::ConditionNumber),
-        "min_cable_distance" => Ok(Metric::MinCableDistance),
-        _ => Err(value_error(format!(
-            "`metrics`: unknown metric {name:?}; known: {}",
-            METRIC_NAMES.join(", ")
-        ))),
-    }
+    Metric::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+        value_error(format!("`metrics`: unknown metric {name:?}; known: {}", names.join(", ")))
+    })
 }
 
 /// What a workspace map computes, checked with the GIL held.
 struct WorkspaceJob<const N: usize> {
     analyzer: DynWorkspaceAnalyzer<N>,
     grid: PoseGrid,
-    metrics: Vec<(String, Metric)>,
+    metrics: Vec<Metric>,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -337,7 +243,7 @@ fn workspace_job<const N: usize>(
     counts: [usize; 3],
     bounds: [f64; 6],
     orientation_arg: Option<&Bound<'_, PyAny>>,
-    criterion: &str,
+    criterion: CriterionKind,
     tension_min: Option<&Bound<'_, PyAny>>,
     tension_max: Option<&Bound<'_, PyAny>>,
     metric_names: &[String],
@@ -365,18 +271,11 @@ fn workspace_job<const N: usize>(
     let mut metrics = Vec::new();
     for name in metric_names {
         let which = metric(name)?;
-        match which {
-            Metric::CapacityMargin => selection.capacity_margin = true,
-            Metric::TensionMargin => selection.tension_margin = true,
-            Metric::ConditionNumber => selection.condition_number = true,
-            Metric::MinCableDistance => {}
-        }
-        metrics.push((name.replace('-', "_"), which));
+        selection = selection.with(which);
+        metrics.push(which);
     }
-    let criteria = criteria::<N>(criterion)?;
-    if metrics.iter().any(|(_, m)| *m == Metric::MinCableDistance)
-        && criteria.interference.is_none()
-    {
+    let criteria = criterion.criteria::<N>();
+    if metrics.contains(&Metric::MinCableDistance) && criteria.interference.is_none() {
         return Err(value_error(
             "`metrics`: min_cable_distance is computed by the interference criterion only",
         ));
@@ -705,7 +604,7 @@ impl PyRobot {
                 tension_min,
                 tension_max,
             )?;
-            let w = external_wrench(r, &x, wrench)?;
+            let w = wrench_arg(r, &x, wrench)?;
             let wm = cable_geometry(r, kind, &x).map_err(kin_error)?.wrench_matrix(r);
             let mut td = DynTensionDistribution::for_robot(method, r).map_err(kin_error)?;
             let res = td
@@ -751,7 +650,7 @@ impl PyRobot {
         let counts = grid_counts(grid)?;
         let b = vector(bounds, "bounds", Some(6), "x0, x1, y0, y1, z0, z1")?;
         let b: [f64; 6] = [b[0], b[1], b[2], b[3], b[4], b[5]];
-        let name = criterion.replace('_', "-");
+        let criterion = criterion_kind(criterion)?;
         on_robot!(&self.robot, r => {
             let job = workspace_job(
                 r, counts, b, orientation, criterion, tension_min, tension_max, &metrics,
@@ -767,11 +666,11 @@ impl PyRobot {
                 row.assign(&numpy::ndarray::aview1(position.as_slice()));
             }
             let values = PyDict::new(py);
-            for (key, which) in &job.metrics {
+            for which in &job.metrics {
                 let column = Array1::from_shape_fn(p, |k| {
                     map.position_metric(k, *which).unwrap_or(f64::NAN)
                 });
-                values.set_item(key, column.into_pyarray(py))?;
+                values.set_item(which.name(), column.into_pyarray(py))?;
             }
             Ok(WorkspaceResult {
                 positions: xyz.into_pyarray(py).unbind(),
@@ -780,7 +679,7 @@ impl PyRobot {
                 points: p,
                 inside_count: map.inside_count,
                 volume: map.volume,
-                criterion: name,
+                criterion: criterion.name().to_string(),
                 metrics: values.unbind(),
             })
         })

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use cdpr_model::error::ErrorChain;
 use cdpr_model::{FixedSizeVisitor, FixedSizes, Robot, StandardSizes};
 use cdpr_sim::Scenario;
 use cdpr_sim::experiments::{ControllerKind, ExperimentSettings, RunReport, run_fixed};
@@ -15,16 +16,9 @@ use pyo3::types::{PyDict, PyString};
 use crate::convert::{path_or_name, type_name, value_error};
 use crate::robot::robot_arg;
 
-/// An error and its sources, each once: `outer: cause: root cause` (as the CLI prints).
+/// An error and its sources on one line, `outer: cause: root cause`.
 fn error_chain(error: &dyn std::error::Error) -> String {
-    let mut text = error.to_string();
-    let mut source = error.source();
-    while let Some(e) = source {
-        text.push_str(": ");
-        text.push_str(&e.to_string());
-        source = e.source();
-    }
-    text
+    ErrorChain(error).to_string()
 }
 
 /// The records of a run, row-major.

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use cdpr_kinematics::KinematicsError;
 use cdpr_kinematics::workspace::WorkspaceError;
 use cdpr_model::ModelError;
+use cdpr_model::error::error_chain;
 use cdpr_qp::QpError;
 use cdpr_sim::SimError;
 use cdpr_sim::scenario::ScenarioError;
@@ -111,11 +112,9 @@ pub struct Report<'a>(&'a dyn Error);
 
 impl fmt::Display for Report<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "error: {}", self.0)?;
-        let mut source = self.0.source();
-        while let Some(cause) = source {
-            write!(f, "\ncaused by: {cause}")?;
-            source = cause.source();
+        for (k, e) in error_chain(self.0).enumerate() {
+            let label = if k == 0 { "error" } else { "\ncaused by" };
+            write!(f, "{label}: {e}")?;
         }
         Ok(())
     }

@@ -17,7 +17,8 @@
 //! cable count a model file can hold works, m = n included.
 
 use cdpr_kinematics::{
-    DynTensionDistribution, ForwardKinematics, KinematicModel, TdMethod, cable_geometry,
+    DynTensionDistribution, ForwardKinematics, KinematicModel, KinematicsError, TdMethod,
+    cable_geometry, check_tension_limits, external_wrench,
 };
 use cdpr_model::{DynRobot, MotionPattern, with_dyn_robot};
 use clap::{Args, ValueEnum};
@@ -260,36 +261,6 @@ pub fn run_fk(args: &FkArgs) -> CliResult {
     to_json(&value)
 }
 
-/// Default FK starts: the centroid of the drawing points (zero rotation), then 1 m below
-/// and above; below first when the drawing points are all at one height (suspended robots).
-fn default_guesses<const N: usize>(robot: &DynRobot<N>) -> [SVector<f64, N>; 3] {
-    let anchors = robot.anchors();
-    let centroid = anchors.iter().sum::<nalgebra::Vector3<f64>>() / robot.cable_count() as f64;
-    let (zmin, zmax) = anchors
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.z), b.max(p.z)));
-    let at = |dz: f64| {
-        let mut x = SVector::<f64, N>::zeros();
-        match robot.motion_pattern() {
-            MotionPattern::Planar => {
-                x[0] = centroid.x;
-                x[1] = centroid.y;
-            }
-            MotionPattern::Spatial | MotionPattern::Translational => {
-                x[0] = centroid.x;
-                x[1] = centroid.y;
-                x[2] = centroid.z + dz;
-            }
-        }
-        x
-    };
-    if robot.motion_pattern() != MotionPattern::Planar && zmax - zmin < 1e-6 {
-        [at(-1.0), at(1.0), at(0.0)]
-    } else {
-        [at(0.0), at(-1.0), at(1.0)]
-    }
-}
-
 fn fk_json<const N: usize>(
     robot: &DynRobot<N>,
     args: &FkArgs,
@@ -307,31 +278,7 @@ fn fk_json<const N: usize>(
             let guess = parse_pose(robot, g, "--guess")?;
             fk.solve(robot, &lengths, &guess)?
         }
-        None => {
-            let mut best: Option<cdpr_kinematics::FkSolution<N>> = None;
-            let mut first_error = None;
-            for guess in default_guesses(robot) {
-                match fk.solve(robot, &lengths, &guess) {
-                    Ok(sol) => {
-                        let better = best.as_ref().is_none_or(|b| {
-                            (sol.converged(), -sol.residual) > (b.converged(), -b.residual)
-                        });
-                        if better {
-                            best = Some(sol);
-                        }
-                        if sol.converged() {
-                            break;
-                        }
-                    }
-                    Err(e) => first_error = first_error.or(Some(e)),
-                }
-            }
-            match (best, first_error) {
-                (Some(sol), _) => sol,
-                (None, Some(e)) => return Err(e.into()),
-                (None, None) => return Err(CliError::argument("--guess", "no start pose")),
-            }
-        }
+        None => fk.solve_from_default_starts(robot, &lengths)?,
     };
     Ok(json!({
         "pose": vector(&sol.pose),
@@ -353,36 +300,33 @@ pub fn run_td(args: &TdArgs) -> CliResult {
 
 fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> CliResult<Value> {
     let x = parse_pose(robot, &args.pose, "--pose")?;
-    for (v, flag) in [(args.tension_min, "--tension-min"), (args.tension_max, "--tension-max")] {
-        if !v.is_finite() || v < 0.0 {
-            let reason = format!("{v} must be a finite non-negative tension (N)");
-            return Err(CliError::argument(flag, reason));
+    let m = robot.cable_count();
+    let (lo, hi) =
+        (DVector::from_element(m, args.tension_min), DVector::from_element(m, args.tension_max));
+    check_tension_limits(lo.as_slice(), hi.as_slice()).map_err(|e| match e {
+        KinematicsError::InvalidTension { field, value, .. } => {
+            let flag = if field == "tension_min" { "--tension-min" } else { "--tension-max" };
+            CliError::argument(flag, format!("{value} must be a finite non-negative tension (N)"))
         }
-    }
-    if args.tension_min > args.tension_max {
-        let reason = format!("{} exceeds --tension-max {}", args.tension_min, args.tension_max);
-        return Err(CliError::argument("--tension-min", reason));
-    }
+        KinematicsError::InvalidLimits { min, max, .. } => {
+            CliError::argument("--tension-min", format!("{min} exceeds --tension-max {max}"))
+        }
+        e => e.into(),
+    })?;
     let w = match &args.wrench {
         None => robot.gravity_wrench(&x),
         Some(text) => {
-            let v = parse_list(text, "--wrench")?;
-            if v.len() == 6 {
-                robot.project(&SVector::<f64, 6>::from_column_slice(&v))
-            } else if v.len() == N {
-                SVector::<f64, N>::from_column_slice(&v)
-            } else {
-                let reason =
-                    format!("expected 6 values (fx,fy,fz,mx,my,mz) or {N}, got {}", v.len());
-                return Err(CliError::argument("--wrench", reason));
-            }
+            external_wrench(robot, &parse_list(text, "--wrench")?).map_err(|e| match e {
+                KinematicsError::WrenchComponents { n, got } => CliError::argument(
+                    "--wrench",
+                    format!("expected 6 values (fx,fy,fz,mx,my,mz) or {n}, got {got}"),
+                ),
+                e => e.into(),
+            })?
         }
     };
     let wm = cable_geometry(robot, args.model.into(), &x)?.wrench_matrix(robot);
     let mut td = DynTensionDistribution::<N>::for_robot(args.method.into(), robot)?;
-    let m = robot.cable_count();
-    let (lo, hi) =
-        (DVector::from_element(m, args.tension_min), DVector::from_element(m, args.tension_max));
     let r = td.distribute(&w, &wm, &lo, &hi)?;
     Ok(json!({
         "tensions": vector(&r.tensions),

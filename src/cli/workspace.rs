@@ -31,8 +31,8 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use cdpr_kinematics::workspace::{
-    Criteria, DynWorkspaceAnalyzer, InterferenceSettings, Metric, MetricSelection, OrientationSet,
-    PoseGrid, PositionGrid, Progress, write_csv,
+    CriterionKind, DynWorkspaceAnalyzer, Metric, MetricSelection, OrientationSet, PoseGrid,
+    PositionGrid, Progress, write_csv,
 };
 use cdpr_model::{DynRobot, MotionPattern, with_dyn_robot};
 use clap::{Args, ValueEnum};
@@ -50,6 +50,16 @@ pub enum CriterionArg {
     WrenchClosure,
     /// No cable-cable or cable-platform interference.
     Interference,
+}
+
+impl From<CriterionArg> for CriterionKind {
+    fn from(c: CriterionArg) -> Self {
+        match c {
+            CriterionArg::WrenchFeasible => CriterionKind::WrenchFeasible,
+            CriterionArg::WrenchClosure => CriterionKind::WrenchClosure,
+            CriterionArg::Interference => CriterionKind::Interference,
+        }
+    }
 }
 
 /// Arguments of `cdpr workspace`.
@@ -170,9 +180,8 @@ fn evaluate<const N: usize>(
     grid: &PoseGrid,
 ) -> CliResult {
     let outputs = args.csv.is_some() || args.svg.is_some();
-    let (criteria, metrics, colour) = match args.criterion {
+    let (metrics, colour) = match args.criterion {
         CriterionArg::WrenchFeasible => (
-            Criteria::static_equilibrium(),
             MetricSelection {
                 capacity_margin: outputs,
                 condition_number: outputs,
@@ -180,17 +189,12 @@ fn evaluate<const N: usize>(
             },
             Some(Metric::CapacityMargin),
         ),
-        CriterionArg::WrenchClosure => (
-            Criteria::wrench_closure(),
-            MetricSelection { condition_number: outputs, ..Default::default() },
-            None,
-        ),
-        CriterionArg::Interference => (
-            Criteria::interference_free(InterferenceSettings::default().platform_obstacle(false)),
-            MetricSelection::default(),
-            None,
-        ),
+        CriterionArg::WrenchClosure => {
+            (MetricSelection { condition_number: outputs, ..Default::default() }, None)
+        }
+        CriterionArg::Interference => (MetricSelection::default(), None),
     };
+    let criteria = CriterionKind::from(args.criterion).criteria();
     let analyzer = DynWorkspaceAnalyzer::new(robot, criteria, metrics)?;
     let terminal = std::io::stderr().is_terminal();
     let last = Mutex::new(0usize);

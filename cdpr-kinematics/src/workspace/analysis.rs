@@ -116,6 +116,36 @@ pub enum Metric {
 }
 
 impl Metric {
+    /// Every metric, in the order of the CSV columns.
+    pub const ALL: [Metric; 4] = [
+        Metric::CapacityMargin,
+        Metric::TensionMargin,
+        Metric::ConditionNumber,
+        Metric::MinCableDistance,
+    ];
+
+    /// The name of its CSV column: `capacity_margin`, `tension_margin`,
+    /// `condition_number`, `min_cable_distance`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Metric::CapacityMargin => "capacity_margin",
+            Metric::TensionMargin => "tension_margin",
+            Metric::ConditionNumber => "condition_number",
+            Metric::MinCableDistance => "min_cable_distance",
+        }
+    }
+
+    /// The metric of a name, with `-` accepted for `_` (`capacity-margin`).
+    ///
+    /// ```
+    /// use cdpr_kinematics::workspace::Metric;
+    /// assert_eq!(Metric::from_name("capacity-margin"), Some(Metric::CapacityMargin));
+    /// assert!(Metric::ALL.iter().all(|m| Metric::from_name(m.name()) == Some(*m)));
+    /// ```
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| super::spec::same_name(m.name(), name))
+    }
+
     /// The value in a report.
     pub fn of(self, r: &PoseReport) -> Option<f64> {
         match self {

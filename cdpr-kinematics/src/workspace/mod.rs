@@ -71,7 +71,7 @@ pub use interference::{
     Obstacle, segment_distance,
 };
 pub use output::{csv_string, write_csv};
-pub use spec::{Criteria, LengthLimits, MetricSelection, RequiredWrench};
+pub use spec::{Criteria, CriterionKind, LengthLimits, MetricSelection, RequiredWrench};
 pub use statics::{
     DynStaticsSolver, GenericStaticsSolver, RANK_TOLERANCE, StaticsSolver, capacity_margin,
     condition_number,

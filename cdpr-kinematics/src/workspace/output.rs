@@ -43,16 +43,16 @@ pub fn csv_string(map: &WorkspaceMap) -> String {
         columns.push(("cable_length_ok", |r| flag(r.cable_length_ok)));
     }
     if map.metrics.capacity_margin {
-        columns.push(("capacity_margin", |r| number(r.capacity_margin)));
+        columns.push((Metric::CapacityMargin.name(), |r| number(r.capacity_margin)));
     }
     if map.metrics.tension_margin {
-        columns.push(("tension_margin", |r| number(r.tension_margin)));
+        columns.push((Metric::TensionMargin.name(), |r| number(r.tension_margin)));
     }
     if map.metrics.condition_number {
-        columns.push(("condition_number", |r| number(r.condition_number)));
+        columns.push((Metric::ConditionNumber.name(), |r| number(r.condition_number)));
     }
     if any(|r| r.interference.is_some()) {
-        columns.push(("min_cable_distance", |r| number(Metric::MinCableDistance.of(r))));
+        columns.push((Metric::MinCableDistance.name(), |r| number(Metric::MinCableDistance.of(r))));
     }
     let mut out = String::new();
     out.push_str(match map.pattern {

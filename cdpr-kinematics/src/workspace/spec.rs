@@ -4,6 +4,7 @@ use std::vec::Vec;
 
 use nalgebra::SVector;
 
+use super::analysis::Metric;
 use super::error::{Result, WorkspaceError, check_finite, check_finite_at};
 use super::interference::InterferenceSettings;
 
@@ -178,6 +179,66 @@ impl<const N: usize> Criteria<N> {
     }
 }
 
+/// Whether `given` spells `canonical`, with `-` and `_` taken as the same letter (the
+/// command line's names have dashes, Python's identifiers underscores).
+pub(super) fn same_name(canonical: &str, given: &str) -> bool {
+    let unify = |b: u8| if b == b'-' { b'_' } else { b };
+    canonical.len() == given.len()
+        && canonical.bytes().zip(given.bytes()).all(|(a, b)| unify(a) == unify(b))
+}
+
+/// The workspaces named on the command line (`cdpr workspace --criterion`) and in the
+/// Python package (`Robot.workspace(criterion=...)`), each a preset of [`Criteria`].
+///
+/// ```
+/// use cdpr_kinematics::workspace::{Criteria, CriterionKind};
+/// let kind = CriterionKind::from_name("wrench-closure").unwrap();
+/// assert_eq!(kind.criteria::<6>(), Criteria::wrench_closure());
+/// assert_eq!(CriterionKind::from_name("wrench_feasible"), Some(CriterionKind::WrenchFeasible));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CriterionKind {
+    /// The platform's weight is balanced within the tension limits
+    /// ([`Criteria::static_equilibrium`]).
+    WrenchFeasible,
+    /// Wrench closure ([`Criteria::wrench_closure`]).
+    WrenchClosure,
+    /// No cable-cable or cable-platform contact ([`Criteria::interference_free`] with the
+    /// default settings, obstacles aside).
+    Interference,
+}
+
+impl CriterionKind {
+    /// Every kind, in the order of the command line's help.
+    pub const ALL: [CriterionKind; 3] =
+        [CriterionKind::WrenchFeasible, CriterionKind::WrenchClosure, CriterionKind::Interference];
+
+    /// `wrench-feasible`, `wrench-closure` or `interference`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            CriterionKind::WrenchFeasible => "wrench-feasible",
+            CriterionKind::WrenchClosure => "wrench-closure",
+            CriterionKind::Interference => "interference",
+        }
+    }
+
+    /// The kind of a name, with `_` accepted for `-` (`wrench_feasible`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| same_name(k.name(), name))
+    }
+
+    /// The criteria of the workspace.
+    pub fn criteria<const N: usize>(self) -> Criteria<N> {
+        match self {
+            CriterionKind::WrenchFeasible => Criteria::static_equilibrium(),
+            CriterionKind::WrenchClosure => Criteria::wrench_closure(),
+            CriterionKind::Interference => Criteria::interference_free(
+                InterferenceSettings::default().platform_obstacle(false),
+            ),
+        }
+    }
+}
+
 /// Which per-pose metrics to compute (all off by default: the membership test alone is
 /// the fast path).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -194,6 +255,18 @@ impl MetricSelection {
     /// Every metric.
     pub fn all() -> Self {
         MetricSelection { capacity_margin: true, tension_margin: true, condition_number: true }
+    }
+
+    /// The selection with `metric` switched on. [`Metric::MinCableDistance`] is not a
+    /// selection: the interference criterion computes it.
+    pub fn with(mut self, metric: Metric) -> Self {
+        match metric {
+            Metric::CapacityMargin => self.capacity_margin = true,
+            Metric::TensionMargin => self.tension_margin = true,
+            Metric::ConditionNumber => self.condition_number = true,
+            Metric::MinCableDistance => {}
+        }
+        self
     }
 
     /// Whether any metric is selected.

@@ -209,3 +209,60 @@ fn a_twist_that_the_cables_do_not_see_is_a_typed_error() {
     let est = estimate_twist(&robot, KinematicModel::Point, &below, &ldot).unwrap();
     assert!((est - t).amax() < 1e-12, "{est}");
 }
+
+/// The default starts from the anchors, computed here by hand: HRPCable's drawing points
+/// are at two heights (centroid first), the suspended robot's at one (below first), the
+/// planar robot's starts have no z.
+#[test]
+fn default_fk_starts_follow_the_anchor_heights() {
+    use cdpr_kinematics::default_fk_starts;
+    let hrp = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
+    let anchors: Vec<_> = hrp.model().cables.iter().map(|c| c.anchor).collect();
+    let (sx, sy, sz) =
+        anchors.iter().fold((0.0, 0.0, 0.0), |(x, y, z), p| (x + p.x, y + p.y, z + p.z));
+    let (cx, cy, cz) = (sx / 8.0, sy / 8.0, sz / 8.0);
+    assert!(anchors.iter().any(|p| (p.z - anchors[0].z).abs() > 1e-3), "two heights");
+    let at = |z: f64| SVector::<f64, 6>::new(cx, cy, z, 0.0, 0.0, 0.0);
+    let starts = default_fk_starts(&hrp);
+    for (got, want) in starts.iter().zip([at(cz), at(cz - 1.0), at(cz + 1.0)]) {
+        assert!((got - want).amax() < 1e-12, "{got} != {want}");
+    }
+
+    let suspended = Robot::<6, 8>::new(suspended8()).unwrap();
+    let z = suspended.model().cables[0].anchor.z;
+    assert!(suspended.model().cables.iter().all(|c| c.anchor.z == z), "one height");
+    let starts = default_fk_starts(&suspended);
+    assert_eq!([starts[0][2], starts[1][2], starts[2][2]], [z - 1.0, z + 1.0, z]);
+
+    let planar = Robot::<3, 4>::new(presets::planar4()).unwrap();
+    let starts = default_fk_starts(&planar);
+    assert!(starts.iter().all(|s| s[2] == 0.0 && *s == starts[0]), "{starts:?}");
+}
+
+/// Without a guess the solve is the first start's when that converges, and a later
+/// start's when the first does not: the suspended robot's platform hangs below its
+/// drawing points, which the first start (1 m below them) reaches.
+#[test]
+fn solve_from_default_starts_is_the_solve_from_the_first_start_that_converges() {
+    use cdpr_kinematics::default_fk_starts;
+    let mut rng = Rng::new(7);
+    let fk = ForwardKinematics::new(KinematicModel::Point);
+    let hrp = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
+    for _ in 0..20 {
+        let truth = hrp_pose(&mut rng);
+        let lengths = cable_lengths(&hrp, KinematicModel::Point, &truth).unwrap();
+        let sol = fk.solve_from_default_starts(&hrp, &lengths).unwrap();
+        let first = default_fk_starts(&hrp)
+            .iter()
+            .map(|s| fk.solve(&hrp, &lengths, s).unwrap())
+            .find(|s| s.converged())
+            .unwrap();
+        assert_eq!(sol, first);
+        assert!((sol.pose - truth).amax() < 1e-7);
+    }
+    let negative = nalgebra::SVector::<f64, 8>::repeat(-1.0);
+    assert!(matches!(
+        fk.solve_from_default_starts(&hrp, &negative),
+        Err(KinematicsError::NegativeLength { cable: 0, .. })
+    ));
+}

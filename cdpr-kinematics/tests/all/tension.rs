@@ -635,3 +635,72 @@ fn square_robots_get_the_solution_of_the_square_system() {
     );
     check_square::<3>(crate::common::tripod3(), SVector::<f64, 3>::new(0.1, -0.05, 1.0));
 }
+
+/// The limit check names the first cable at fault, minimum before maximum before their
+/// order, and `distribute` refuses what it refuses.
+#[test]
+fn tension_limits_are_checked_cable_by_cable() {
+    use cdpr_kinematics::check_tension_limits;
+    assert_eq!(check_tension_limits(&[0.0, 5.0], &[0.0, 5.0]), Ok(()));
+    let cases: [(&[f64], &[f64], KinematicsError); 5] = [
+        (
+            &[10.0, -1.0],
+            &[300.0, f64::NAN],
+            KinematicsError::InvalidTension { field: "tension_min", cable: 1, value: -1.0 },
+        ),
+        (
+            &[10.0, 10.0],
+            &[300.0, f64::INFINITY],
+            KinematicsError::InvalidTension {
+                field: "tension_max",
+                cable: 1,
+                value: f64::INFINITY,
+            },
+        ),
+        (
+            &[20.0, 10.0],
+            &[10.0, -5.0],
+            KinematicsError::InvalidLimits { cable: 0, min: 20.0, max: 10.0 },
+        ),
+        (
+            &[10.0, 10.0],
+            &[300.0, -5.0],
+            KinematicsError::InvalidTension { field: "tension_max", cable: 1, value: -5.0 },
+        ),
+        (
+            &[10.0],
+            &[300.0, 300.0],
+            KinematicsError::Dimension { field: "tension_max", expected: 1, got: 2 },
+        ),
+    ];
+    for (lo, hi, want) in cases {
+        assert_eq!(check_tension_limits(lo, hi), Err(want), "{lo:?} {hi:?}");
+    }
+    let message = KinematicsError::InvalidTension { field: "tension_min", cable: 2, value: -1.0 };
+    assert_eq!(
+        message.to_string(),
+        "`tension_min[2]` = -1 must be a finite non-negative tension (N)"
+    );
+}
+
+/// A wrench of 6 spatial components is projected on the motion pattern (the rows of the
+/// pattern's coordinates: fx, fy, mz for a planar robot), the pattern's own n are taken as
+/// they are, and any other count is refused naming both counts.
+#[test]
+fn external_wrench_takes_six_components_or_n() {
+    use cdpr_kinematics::external_wrench;
+    let spatial = Robot::<6, 8>::new(presets::hrpcable()).unwrap();
+    let w = [1.0, -2.0, 3.0, -4.0, 5.0, -6.0];
+    assert_eq!(external_wrench(&spatial, &w).unwrap().as_slice(), &w);
+    let planar = Robot::<3, 4>::new(presets::planar4()).unwrap();
+    assert_eq!(external_wrench(&planar, &w).unwrap().as_slice(), &[1.0, -2.0, -6.0]);
+    assert_eq!(external_wrench(&planar, &[1.0, 2.0, 3.0]).unwrap().as_slice(), &[1.0, 2.0, 3.0]);
+    assert_eq!(
+        external_wrench(&planar, &[1.0; 4]),
+        Err(KinematicsError::WrenchComponents { n: 3, got: 4 })
+    );
+    assert!(matches!(
+        external_wrench(&spatial, &[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]),
+        Err(KinematicsError::NonFinite { field: "wrench", index: 1, .. })
+    ));
+}

@@ -82,3 +82,41 @@ fn planar_csv_names_theta() {
     assert_eq!(csv.lines().count(), 7);
     assert!(csv.lines().skip(1).all(|l| l.split(',').nth(2) == Some("0.25")));
 }
+
+/// The metric names are the CSV columns (the header of a map with every metric), each
+/// read back by `from_name` with either separator; `with` selects what it names.
+#[test]
+fn metric_names_are_the_csv_columns() {
+    use cdpr_kinematics::workspace::Metric;
+    let map = hrpcable_map(MetricSelection::all(), [2, 1, 2], [-1.0, 1.0, 0.0, 0.0, 0.5, 1.5]);
+    let csv = csv_string(&map);
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+    assert_eq!(&header[header.len() - 4..], names.as_slice());
+    for m in Metric::ALL {
+        assert_eq!(Metric::from_name(m.name()), Some(m));
+        assert_eq!(Metric::from_name(&m.name().replace('_', "-")), Some(m));
+    }
+    assert_eq!(Metric::from_name("capacity"), None);
+    let none = MetricSelection::default();
+    assert_eq!(none.with(Metric::TensionMargin), MetricSelection { tension_margin: true, ..none });
+    assert_eq!(none.with(Metric::MinCableDistance), none);
+}
+
+/// The named criteria are the presets of `Criteria`, and the names read back.
+#[test]
+fn criterion_kinds_are_the_criteria_presets() {
+    use cdpr_kinematics::workspace::CriterionKind;
+    assert_eq!(CriterionKind::WrenchFeasible.criteria::<6>(), Criteria::static_equilibrium());
+    assert_eq!(CriterionKind::WrenchClosure.criteria::<3>(), Criteria::wrench_closure());
+    assert_eq!(
+        CriterionKind::Interference.criteria::<6>(),
+        Criteria::interference_free(InterferenceSettings::default().platform_obstacle(false))
+    );
+    for k in CriterionKind::ALL {
+        assert_eq!(CriterionKind::from_name(k.name()), Some(k));
+        assert_eq!(CriterionKind::from_name(&k.name().replace('-', "_")), Some(k));
+    }
+    assert_eq!(CriterionKind::from_name("wrench-feasible "), None);
+    assert_eq!(CriterionKind::from_name("closure"), None);
+}
