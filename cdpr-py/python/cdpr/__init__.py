@@ -20,7 +20,7 @@ Bad input raises ``ValueError`` naming the field; model files raise :class:`Mode
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 import json
 import os
 from typing import Any, Dict, Optional, Union
@@ -51,37 +51,6 @@ __all__ = [
     "simulate",
     "__version__",
 ]
-
-# The fields of a run in summary.json, in its order (cdpr-sim's RunReport); the four
-# `*_after_payload_*` fields are None for runs without a payload.
-_SUMMARY_FIELDS = (
-    "scenario",
-    "controller",
-    "tension_min_limit",
-    "tension_max_limit",
-    "max_translation_error_mm",
-    "rms_translation_error_mm",
-    "max_orientation_error_deg",
-    "commanded_tension_min",
-    "commanded_tension_max",
-    "measured_tension_min",
-    "measured_tension_max",
-    "limit_violations",
-    "controller_time_median_us",
-    "controller_time_p99_us",
-    "simulated_s",
-    "wall_s",
-    "estimated_max_translation_error_mm",
-    "estimated_rms_translation_error_mm",
-    "estimated_max_orientation_error_deg",
-    "max_wrench_error",
-    "supervisor_trip",
-    "max_translation_error_after_payload_mm",
-    "max_orientation_error_after_payload_deg",
-    "estimated_max_translation_error_after_payload_mm",
-    "estimated_max_orientation_error_after_payload_deg",
-)
-
 
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
@@ -167,14 +136,8 @@ def simulate(
         out_dir=out_dir,
     )
     summary = json.loads(raw["summary"])
-    values = {name: summary.get(name) for name in _SUMMARY_FIELDS}
-    return SimulationResult(
-        **values,
-        summary=summary,
-        time=raw["time"],
-        desired_pose=raw["desired_pose"],
-        true_pose=raw["true_pose"],
-        estimated_pose=raw["estimated_pose"],
-        commanded_tensions=raw["commanded_tensions"],
-        measured_tensions=raw["measured_tensions"],
-    )
+    # Every field the extension does not return is a summary.json field (the
+    # `*_after_payload_*` ones are None for runs without a payload).
+    values = {f.name: summary.get(f.name) for f in fields(SimulationResult) if f.name not in raw}
+    raw["summary"] = summary
+    return SimulationResult(**values, **raw)
