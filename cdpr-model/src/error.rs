@@ -247,9 +247,9 @@ pub type Result<T, E = ModelError> = core::result::Result<T, E>;
 /// assert_eq!(lines, ["scenario.toml: cannot be read", "no such file"]);
 /// assert_eq!(ErrorChain(&e).to_string(), "scenario.toml: cannot be read: no such file");
 /// ```
-pub fn error_chain<'a>(
-    error: &'a dyn core::error::Error,
-) -> impl Iterator<Item = &'a dyn core::error::Error> {
+pub fn error_chain(
+    error: &dyn core::error::Error,
+) -> impl Iterator<Item = &dyn core::error::Error> {
     core::iter::successors(Some(error), |e| e.source().map(|s| s as &dyn core::error::Error))
 }
 
