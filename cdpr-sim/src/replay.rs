@@ -18,6 +18,9 @@ use cdpr_hw::hardware::{
 };
 use cdpr_hw::log::Record;
 
+/// The largest CSV log [`ReplayBackend::from_csv`] reads (8 GiB; a one-hour run at 1 kHz
+/// logs about 6 GB): it is held in memory whole.
+pub const MAX_LOG_BYTES: u64 = 8 << 30;
 /// One recorded instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReplayFrame<const N: usize, const M: usize> {
@@ -90,10 +93,12 @@ impl<const N: usize, const M: usize> ReplayBackend<N, M> {
         )
     }
 
-    /// From a CSV log of the runner for a robot of the given motion pattern.
+    /// From a CSV log of the runner for a robot of the given motion pattern. The log is
+    /// read whole, so it must be a regular file (a FIFO would block) of at most
+    /// [`MAX_LOG_BYTES`].
     pub fn from_csv(path: &std::path::Path, pattern: MotionPattern) -> Result<Self> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
+        let text = cdpr_model::limits::read_input_file(path, MAX_LOG_BYTES)
             .map_err(|source| SimError::LogFile { path: name.clone(), source })?;
         Self::from_csv_str(&text, pattern, &name)
     }

@@ -30,3 +30,21 @@ fn the_threaded_log_has_the_bytes_of_the_records() {
         let _ = std::fs::remove_file(path);
     }
 }
+
+/// A replay log that is not a regular file is refused before it is opened: a FIFO would
+/// block the read forever, a directory names no log.
+#[test]
+fn a_replay_log_that_is_not_a_regular_file_is_refused() {
+    use cdpr_sim::ReplayBackend;
+    let dir = std::env::temp_dir().join(format!("cdpr-sim-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("log.csv");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success());
+    for path in [&fifo, &dir] {
+        let err = ReplayBackend::<6, 8>::from_csv(path, MotionPattern::Spatial).unwrap_err();
+        let cause = std::error::Error::source(&err).map(|e| e.to_string()).unwrap_or_default();
+        assert!(cause.contains("not a regular file"), "{err}: {cause}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
