@@ -93,11 +93,10 @@ fn scenario_arg(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 }
 
 fn controller_kind(name: &str) -> PyResult<ControllerKind> {
-    match name {
-        "mpc" => Ok(ControllerKind::Mpc),
-        "baseline" => Ok(ControllerKind::Baseline),
-        _ => Err(value_error(format!("`controller` = {name:?}: expected \"mpc\" or \"baseline\""))),
-    }
+    ControllerKind::ALL.into_iter().find(|kind| kind.name() == name).ok_or_else(|| {
+        let names: Vec<&str> = ControllerKind::ALL.iter().map(|kind| kind.name()).collect();
+        value_error(format!("`controller` = {name:?}: expected one of {}", names.join(", ")))
+    })
 }
 
 fn horizon(v: Option<i64>, field: &str) -> PyResult<Option<usize>> {

@@ -210,7 +210,8 @@ def test_qp_solve(cli, tmp_path, n, p):
 TIMING_FIELDS = {"wall_s", "controller_time_median_us", "controller_time_p99_us"}
 
 
-@pytest.mark.parametrize("scenario,controller", [("reduced", "mpc"), ("payload", "baseline")])
+@pytest.mark.parametrize("scenario,controller", [("reduced", "mpc"), ("payload", "baseline"),
+                                                 ("payload", "mpc-offset-free")])
 def test_simulate(cli, tmp_path, scenario, controller):
     expected = cli.json("simulate", "--robot", "hrpcable", "--scenario", scenario,
                         "--controller", controller, "--quick", "--json",

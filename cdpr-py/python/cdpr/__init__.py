@@ -75,6 +75,8 @@ class SimulationResult:
     commanded_tension_max: float
     measured_tension_min: float
     measured_tension_max: float
+    true_tension_min: Optional[float]
+    true_tension_max: Optional[float]
     limit_violations: int
     controller_time_median_us: float
     controller_time_p99_us: float
@@ -85,6 +87,9 @@ class SimulationResult:
     estimated_max_orientation_error_deg: float
     max_wrench_error: float
     supervisor_trip: Optional[str]
+    tension_total_variation_n_per_s: float
+    peak_tension_after_trip_n: Optional[float]
+    min_tension_after_trip_n: Optional[float]
     max_translation_error_after_payload_mm: Optional[float]
     max_orientation_error_after_payload_deg: Optional[float]
     estimated_max_translation_error_after_payload_mm: Optional[float]
@@ -116,8 +121,11 @@ def simulate(
     built-in name (``"nominal"``, ``"reduced"``: maximum tension 260 N, ``"payload"``), a
     scenario TOML file, or a dict in the same schema (``format``, ``name``,
     ``tension_min``, ``tension_max``, ``start``, ``segments``, ...). ``controller`` is
-    ``"mpc"`` (the paper's MPC) or ``"baseline"`` (computed torque with tension
-    distribution). ``hp``/``hc`` are the MPC horizons (default 6 and 3), ``dt`` the
+    ``"mpc"`` (the default MPC: internal-force regularisation, the horizon from the
+    dynamics), ``"mpc-paper"`` (the paper's exact cost), ``"mpc-offset-free"`` (with a
+    disturbance observer) or ``"baseline"`` (computed torque with tension distribution).
+    ``hp``/``hc`` are the MPC horizons (default: hp from the robot's dynamics, 6 for
+    ``"mpc-paper"``; hc 3), ``dt`` the
     controller period (default 0.01 s), ``seed`` the sensor-noise seed, ``quick`` the
     shorter run, ``out_dir`` a folder for the CSV log (nothing is written without it).
 
