@@ -43,7 +43,8 @@ use alloc::vec::Vec;
 use cdpr_kinematics::control::ControlError;
 use cdpr_kinematics::trajectory::TrajectorySample;
 use cdpr_model::Robot;
-use nalgebra::{Complex, DMatrix, DVector, SVector};
+// `ComplexField` gives `Complex` its modulus and argument without std (libm).
+use nalgebra::{Complex, ComplexField, DMatrix, DVector, SVector};
 
 use crate::mpc::Mpc;
 use crate::settings::{MpcSettings, SettingsError};
@@ -176,7 +177,7 @@ pub fn closed_loop_eigenvalues<const N: usize, const M: usize>(
     let dominant = eigenvalues
         .iter()
         .copied()
-        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+        .max_by(|a, b| a.modulus().total_cmp(&b.modulus()))
         .unwrap_or(Complex::new(0.0, 0.0));
     let dt = lp.mpc.settings().dt;
     let free_pose = SVector::<f64, N>::from_fn(|r, _| s[r]);
@@ -192,8 +193,8 @@ pub fn closed_loop_eigenvalues<const N: usize, const M: usize>(
         pose: free_pose,
         tensions: SVector::from_fn(|i, _| s[2 * N + i]),
         active: set,
-        spectral_radius: dominant.norm(),
-        dominant_frequency_hz: dominant.arg().abs() / (2.0 * core::f64::consts::PI * dt),
+        spectral_radius: dominant.modulus(),
+        dominant_frequency_hz: dominant.argument().abs() / (2.0 * core::f64::consts::PI * dt),
         eigenvalues,
         free_wrench_sigma_min,
     })

@@ -10,7 +10,8 @@
 use alloc::vec::Vec;
 use cdpr_model::{ModelError, Robot};
 use cdpr_qp::Method;
-use nalgebra::SVector;
+// `ComplexField` for powf and ceil without std (libm).
+use nalgebra::{ComplexField, SVector};
 
 /// The paper's pose weights (the first six entries of its `K_Y` diagonal).
 pub const PAPER_POSE_WEIGHTS: [f64; 6] = [2e7, 2e7, 3.3e7, 2e7, 2e7, 2e7];
@@ -303,7 +304,7 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
             return None;
         }
         let b_min = acceleration_map.singular_values().min();
-        let time = (4.0 * self.tension_step_weight / (k_x * b_min * b_min)).powf(0.25);
+        let time = ComplexField::powf(4.0 * self.tension_step_weight / (k_x * b_min * b_min), 0.25);
         (time.is_finite() && time > 0.0).then_some(time)
     }
 
@@ -321,7 +322,7 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
         if let Some(time) = self.dynamics_horizon_time(robot, pose) {
             // Rounded up, so that the horizon covers T_h; 1e-9 absorbs the rounding of
             // an exact multiple of dt.
-            let steps = (time / self.dt - 1e-9).ceil();
+            let steps = ComplexField::ceil(time / self.dt - 1e-9);
             if steps.is_finite() && steps <= MAX_DYNAMICS_HORIZON as f64 {
                 self.prediction_horizon = (steps as usize).max(self.control_horizon).max(1);
             } else {
