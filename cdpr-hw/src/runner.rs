@@ -854,9 +854,16 @@ impl<const N: usize, const M: usize> Runner<N, M> {
                         let error = self.desired_tensions - reading.tensions;
                         match null_space_projector(w).filter(|_| readings_trusted) {
                             Some(projector) => {
+                                // The ramp's own motion is always fed forward, whatever the
+                                // loop's feedforward setting; the loop adds its correction.
                                 let target = reading.tensions + projector * error;
                                 let measured = reading.tensions;
-                                self.tension.update(&target, &measured, w, &twist)
+                                let still = SVector::<f64, N>::zeros();
+                                let correction = self.tension.update(&target, &measured, w, &still);
+                                let limit = self.tension.speed_limit();
+                                (self.tension.feedforward(w, &twist) + correction).map(|v| {
+                                    if v.is_finite() { v.clamp(-limit, limit) } else { 0.0 }
+                                })
                             }
                             None => {
                                 self.tension.reset();
