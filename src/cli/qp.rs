@@ -109,18 +109,20 @@ pub fn run_text(text: &str, input: &Path) -> CliResult {
         }
     };
 
-    cdpr_qp::check_symmetric(&h, n)?;
+    // The solver's refusals are about the file's numbers: they name the file too.
+    let in_file = |e: cdpr_qp::QpError| bad(input, e.to_string());
+    cdpr_qp::check_symmetric(&h, n).map_err(in_file)?;
     let mut chol = h.clone();
-    cdpr_qp::cholesky_in_place(&mut chol, n, n)?;
+    cdpr_qp::cholesky_in_place(&mut chol, n, n).map_err(in_file)?;
 
     let p = b.len();
     if p == 0 {
         let mut qp = BoxQp::new(n);
-        let sol = qp.solve(&h, &d, &lo, &hi, cdpr_qp::WarmStart::Cold)?;
+        let sol = qp.solve(&h, &d, &lo, &hi, cdpr_qp::WarmStart::Cold).map_err(in_file)?;
         report(input, sol)
     } else {
         let mut qp = EqualityQp::new(n, p);
-        let sol = qp.solve(&h, &d, &a, &b, &lo, &hi, cdpr_qp::WarmStart::Cold)?;
+        let sol = qp.solve(&h, &d, &a, &b, &lo, &hi, cdpr_qp::WarmStart::Cold).map_err(in_file)?;
         report(input, sol)
     }
 }
