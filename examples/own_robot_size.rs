@@ -162,8 +162,8 @@ pub fn run(dir: &Path) -> Result<Findings, Box<dyn Error>> {
     // The fixed-size path of the simulator: hold HOME for HOVER seconds.
     let scenario = Scenario {
         name: "hover".into(),
-        tension_min: TENSIONS.0,
-        tension_max: TENSIONS.1,
+        tension_min: Some(TENSIONS.0),
+        tension_max: Some(TENSIONS.1),
         start: HOME.to_vec(),
         initial_dwell: HOVER,
         segments: Vec::new(),

@@ -66,8 +66,13 @@ impl FixedSizeVisitor for Run<'_> {
     }
 }
 
-/// The scenario: a built-in name, a TOML path, or a dict in the scenario file schema.
-fn scenario_arg(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+/// The scenario: a built-in name (`demo`: chosen for `model`), a TOML path, or a dict in
+/// the scenario file schema.
+fn scenario_arg(
+    py: Python<'_>,
+    obj: &Bound<'_, PyAny>,
+    model: &cdpr_model::RobotModel,
+) -> PyResult<Scenario> {
     if obj.cast::<PyDict>().is_ok() {
         let kwargs = PyDict::new(py);
         kwargs.set_item("allow_nan", false)?;
@@ -84,10 +89,10 @@ fn scenario_arg(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     }
     if obj.cast::<PyString>().is_ok() || obj.hasattr("__fspath__")? {
         let spec = path_or_name(obj, "scenario")?;
-        return Scenario::from_spec(&spec).map_err(|e| value_error(error_chain(&e)));
+        return Scenario::from_spec_for(&spec, model).map_err(|e| value_error(error_chain(&e)));
     }
     Err(value_error(format!(
-        "`scenario` must be a name (nominal, reduced, payload), a TOML path or a dict, not {}",
+        "`scenario` must be a name (nominal, reduced, payload, demo), a TOML path or a dict, not {}",
         type_name(obj)
     )))
 }
@@ -129,7 +134,7 @@ pub fn simulate_raw<'py>(
     out_dir: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let model = robot_arg(robot)?.model().clone();
-    let scenario = scenario_arg(py, scenario)?;
+    let scenario = scenario_arg(py, scenario, &model)?;
     let controller = controller_kind(controller)?;
     if let Some(dt) = dt
         && !(dt.is_finite() && dt > 0.0)

@@ -128,6 +128,8 @@ pub struct RunReport {
     pub tension_min_limit: f64,
     /// Highest maximum tension over the cables (N).
     pub tension_max_limit: f64,
+    /// Where the limits come from: `model` (each cable's own) or `scenario`.
+    pub tension_limits_source: String,
     /// Max translation error, true plant pose against desired (mm).
     pub max_translation_error_mm: f64,
     /// RMS translation error, true against desired (mm).
@@ -239,8 +241,8 @@ pub fn mpc_settings<const N: usize, const M: usize>(
     let rows = pattern.spatial_indices();
     let pose = SVector::<f64, N>::from_fn(|r, _| pose6[rows[r]]);
     let twist = SVector::<f64, N>::from_fn(|r, _| twist6[rows[r]]);
-    let mut s = MpcSettings::<N, M>::new(pose, twist)
-        .uniform_tension_limits(scenario.tension_min, scenario.tension_max);
+    // The tension limits are the robot's: run_fixed set the scenario's on its model.
+    let mut s = MpcSettings::<N, M>::new(pose, twist);
     if let Some(dt) = options.dt {
         s = s.sampling_time(dt);
     }
@@ -280,7 +282,7 @@ pub fn run_fixed<const N: usize, const M: usize>(
 ) -> Result<(RunReport, RunSummary<N, M>)> {
     scenario.check()?;
     let mut model = model.clone();
-    model.set_tension_limits(scenario.tension_min, scenario.tension_max);
+    scenario.apply_tension_limits(&mut model)?;
     let robot = Robot::<N, M>::new(model.clone())?;
     let pattern = model.motion_pattern;
     let path = build_path::<N>(pattern, scenario)?;
@@ -341,6 +343,7 @@ pub fn report_of<const N: usize, const M: usize>(
         controller: controller.name().into(),
         tension_min_limit: s.tension_limits.0.min(),
         tension_max_limit: s.tension_limits.1.max(),
+        tension_limits_source: scenario.limits_source().name().into(),
         max_translation_error_mm: truth.max_translation * mm,
         rms_translation_error_mm: truth.rms_translation * mm,
         max_orientation_error_deg: truth.max_orientation * deg,

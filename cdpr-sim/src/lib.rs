@@ -42,7 +42,8 @@
 //! Modules: [`plant`] (the simulator, events, faults, integrator), [`truth`] (the true
 //! state and the backends that know it), [`stall`] (injected controller stalls),
 //! [`replay`] (a recorded log as a backend), [`simulate`](mod@simulate) (a run in one
-//! call), [`scenario`] (the scenario files and the paper's experiments), [`experiments`]
+//! call), [`scenario`] (the scenario files and the paper's experiments), [`demo`] (a demo
+//! scenario for any robot, from its model), [`experiments`]
 //! (a scenario run with a controller, and its report). The sensor noise comes from
 //! [`Rng`] (`cdpr-rng`), seeded per run.
 //!
@@ -55,6 +56,7 @@
 //!   in code still run.
 #![forbid(unsafe_code)]
 
+pub mod demo;
 pub mod error;
 pub mod experiments;
 pub mod plant;
@@ -71,7 +73,7 @@ pub use plant::{
     SimPlant, resting_tensions,
 };
 pub use replay::{ReplayBackend, ReplayFrame};
-pub use scenario::Scenario;
+pub use scenario::{LimitsSource, Scenario};
 pub use simulate::{SimBackend, SimulationSettings, Timing, run_with_truth, sim_backend, simulate};
 pub use stall::StallingController;
 pub use truth::{GroundTruth, TruthSource};

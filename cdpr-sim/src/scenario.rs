@@ -4,8 +4,8 @@
 //! ```toml
 //! format = 1
 //! name = "my-path"
-//! tension_min = 100.0          # N, every cable
-//! tension_max = 400.0
+//! tension_min = 100.0          # N, every cable; optional: the model's limits when absent
+//! tension_max = 400.0          # optional, as tension_min
 //! start = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]   # pose vector of the robot's motion pattern
 //! initial_dwell = 2.0          # s at the start pose
 //! quick_end = 10.0             # optional: where `--quick` stops (s)
@@ -355,7 +355,9 @@ pub enum ScenarioError {
         source: Box<ScenarioError>,
     },
     /// Neither a built-in scenario nor a file.
-    #[error("unknown scenario `{spec}`: expected nominal, reduced, payload or a scenario file")]
+    #[error(
+        "unknown scenario `{spec}`: expected nominal, reduced, payload, demo or a scenario file"
+    )]
     Unknown {
         /// What was asked for.
         spec: String,
@@ -432,9 +434,42 @@ pub enum ScenarioError {
         /// The total duration (s), possibly infinite.
         duration: f64,
     },
+    /// No demo scenario for the robot ([`crate::demo`]).
+    #[error("no demo scenario for {robot}: {reason}")]
+    Demo {
+        /// The robot's name.
+        robot: String,
+        /// Why (the model, or what the pose search found).
+        reason: String,
+    },
+    /// `demo` asked for without a robot ([`Scenario::from_spec`] instead of
+    /// [`Scenario::from_spec_for`]).
+    #[error("the demo scenario is chosen for a robot: use Scenario::from_spec_for(spec, model)")]
+    DemoNeedsRobot,
     /// The path of the segments could not be built.
     #[error("segments: the path cannot be built")]
     Path(#[source] KinematicsError),
+}
+
+/// Where the tension limits of a run come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LimitsSource {
+    /// Each cable's own limits, from the robot's model (the scenario gives none).
+    Model,
+    /// The scenario's `tension_min` and `tension_max` (a limit it does not give stays
+    /// the model's).
+    Scenario,
+}
+
+impl LimitsSource {
+    /// `model` or `scenario`, as in `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LimitsSource::Model => "model",
+            LimitsSource::Scenario => "scenario",
+        }
+    }
 }
 
 /// A complete scenario.
@@ -445,10 +480,12 @@ pub struct Scenario {
     pub format: u32,
     /// Name, used in file names and the summary.
     pub name: String,
-    /// Minimum tension of every cable (N).
-    pub tension_min: f64,
-    /// Maximum tension of every cable (N).
-    pub tension_max: f64,
+    /// Minimum tension of every cable (N); `None` keeps each cable's own, from the model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tension_min: Option<f64>,
+    /// Maximum tension of every cable (N); `None` keeps each cable's own, from the model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tension_max: Option<f64>,
     /// Start pose (the robot starts at rest in static equilibrium there).
     pub start: Vec<f64>,
     /// Hold at the start (s).
@@ -482,8 +519,8 @@ impl Scenario {
         Scenario {
             format: SCENARIO_FORMAT,
             name: "nominal".into(),
-            tension_min: 100.0,
-            tension_max: 400.0,
+            tension_min: Some(100.0),
+            tension_max: Some(400.0),
             start: pose6(0.0, 1.0),
             initial_dwell: 2.0,
             segments: vec![
@@ -502,7 +539,7 @@ impl Scenario {
 
     /// The same path with the maximum tension cut to 260 N.
     pub fn reduced() -> Self {
-        Scenario { name: "reduced".into(), tension_max: 260.0, ..Scenario::nominal() }
+        Scenario { name: "reduced".into(), tension_max: Some(260.0), ..Scenario::nominal() }
     }
 
     /// The payload robustness test: vertical motion at (0, 0), 11.5 kg added at 7 s.
@@ -510,8 +547,8 @@ impl Scenario {
         Scenario {
             format: SCENARIO_FORMAT,
             name: "payload".into(),
-            tension_min: 100.0,
-            tension_max: 400.0,
+            tension_min: Some(100.0),
+            tension_max: Some(400.0),
             start: pose6(0.0, 1.2),
             initial_dwell: 2.0,
             segments: vec![seg(pose6(0.0, 0.8), 5.0, 4.0), seg(pose6(0.0, 1.2), 5.0, 2.0)],
@@ -554,14 +591,80 @@ impl Scenario {
         Ok(s)
     }
 
-    /// A built-in name or a file path (files with the feature `formats` only).
+    /// The [demo scenario](crate::demo) of `model`: a slow move out and back between two
+    /// poses chosen inside its static workspace, with the model's own tension limits.
+    ///
+    /// # Errors
+    /// As [`crate::demo::demo_scenario`].
+    pub fn demo(model: &cdpr_model::RobotModel) -> Result<Self, ScenarioError> {
+        crate::demo::demo_scenario(model)
+    }
+
+    /// [`Scenario::from_spec`], and `demo` for [`Scenario::demo`] of `model`.
+    ///
+    /// # Errors
+    /// As [`Scenario::from_spec`] and [`Scenario::demo`].
+    pub fn from_spec_for(
+        spec: &str,
+        model: &cdpr_model::RobotModel,
+    ) -> Result<Self, ScenarioError> {
+        if spec == crate::demo::DEMO_NAME {
+            return Scenario::demo(model);
+        }
+        Scenario::from_spec(spec)
+    }
+
+    /// A built-in name or a file path (files with the feature `formats` only); `demo`
+    /// needs the robot ([`Scenario::from_spec_for`]).
     pub fn from_spec(spec: &str) -> Result<Self, ScenarioError> {
         match Scenario::builtin(spec) {
             Some(s) => Ok(s),
+            None if spec == crate::demo::DEMO_NAME => Err(ScenarioError::DemoNeedsRobot),
             #[cfg(feature = "formats")]
             None if Path::new(spec).exists() => Scenario::load(Path::new(spec)),
             None => Err(ScenarioError::Unknown { spec: spec.to_string() }),
         }
+    }
+
+    /// Where a run's tension limits come from: [`LimitsSource::Model`] when the scenario
+    /// gives neither `tension_min` nor `tension_max`.
+    pub fn limits_source(&self) -> LimitsSource {
+        if self.tension_min.is_none() && self.tension_max.is_none() {
+            LimitsSource::Model
+        } else {
+            LimitsSource::Scenario
+        }
+    }
+
+    /// Sets the scenario's tension limits on `model` (a limit the scenario does not give
+    /// stays the cable's own) and says where they came from.
+    ///
+    /// # Errors
+    /// [`ScenarioError::TensionLimits`] when a cable's resulting limits do not satisfy
+    /// `0 <= tension_min < tension_max` (a scenario's `tension_min` above a cable's own
+    /// maximum, for example).
+    pub fn apply_tension_limits(
+        &self,
+        model: &mut cdpr_model::RobotModel,
+    ) -> Result<LimitsSource, ScenarioError> {
+        match (self.tension_min, self.tension_max) {
+            (None, None) => {}
+            (Some(min), Some(max)) => model.set_tension_limits(min, max),
+            (min, max) => {
+                for cable in &mut model.cables {
+                    let (lo, hi) =
+                        (min.unwrap_or(cable.tension_min), max.unwrap_or(cable.tension_max));
+                    if !(0.0 <= lo && lo < hi) {
+                        return Err(ScenarioError::TensionLimits { min: lo, max: hi });
+                    }
+                    (cable.tension_min, cable.tension_max) = (lo, hi);
+                }
+                if max.is_some() {
+                    model.defaulted.retain(|&f| f != cdpr_model::DefaultedField::TensionMax);
+                }
+            }
+        }
+        Ok(self.limits_source())
     }
 
     /// The plant's faults of the scenario on a robot with `cables` cables.
@@ -596,13 +699,17 @@ impl Scenario {
                 Err(ScenarioError::Value { field: field(), value: v, reason: "must be finite" })
             }
         };
-        finite(self.tension_min, &|| "tension_min".into())?;
-        finite(self.tension_max, &|| "tension_max".into())?;
-        if self.tension_min < 0.0 || self.tension_min >= self.tension_max {
-            return Err(ScenarioError::TensionLimits {
-                min: self.tension_min,
-                max: self.tension_max,
-            });
+        if let Some(min) = self.tension_min {
+            finite(min, &|| "tension_min".into())?;
+            at_least_zero(min, || "tension_min".into())?;
+        }
+        if let Some(max) = self.tension_max {
+            finite(max, &|| "tension_max".into())?;
+        }
+        if let (Some(min), Some(max)) = (self.tension_min, self.tension_max)
+            && min >= max
+        {
+            return Err(ScenarioError::TensionLimits { min, max });
         }
         for (i, v) in self.start.iter().enumerate() {
             finite(*v, &|| format!("start[{i}]"))?;

@@ -129,7 +129,7 @@ pub struct FkArgs {
     pub model: ModelArg,
 }
 
-/// `cdpr td --robot R --pose P --method M --tension-min A --tension-max B [--wrench w]`.
+/// `cdpr td --robot R --pose P --method M [--tension-min A] [--tension-max B] [--wrench w]`.
 #[derive(Debug, Clone, Args)]
 pub struct TdArgs {
     /// The robot spec, as for `ik`.
@@ -141,12 +141,12 @@ pub struct TdArgs {
     /// Tension distribution method.
     #[arg(long, value_enum)]
     pub method: MethodArg,
-    /// Minimum tension of every cable (N).
+    /// Minimum tension of every cable (N); default: each cable's own, from the model.
     #[arg(long, allow_hyphen_values = true)]
-    pub tension_min: f64,
-    /// Maximum tension of every cable (N).
+    pub tension_min: Option<f64>,
+    /// Maximum tension of every cable (N); default: each cable's own, from the model.
     #[arg(long, allow_hyphen_values = true)]
-    pub tension_max: f64,
+    pub tension_max: Option<f64>,
     /// The external wrench `w` on the platform, `fx,fy,fz,mx,my,mz` (N, N m), with
     /// `W tau + w = 0`; it replaces the default, the platform's gravity wrench. Planar and
     /// translational robots also accept their 3 components (`fx,fy,mz` or `fx,fy,fz`).
@@ -335,14 +335,22 @@ pub fn run_td(args: &TdArgs) -> CliResult {
 fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> CliResult<Value> {
     let x = parse_pose(robot, &args.pose, "--pose")?;
     for (v, flag) in [(args.tension_min, "--tension-min"), (args.tension_max, "--tension-max")] {
-        if !(v.is_finite() && (0.0..=MAX_MAGNITUDE).contains(&v)) {
+        if let Some(v) = v
+            && !(v.is_finite() && (0.0..=MAX_MAGNITUDE).contains(&v))
+        {
             let reason = format!("{} must be a finite tension in [0, 1e9] N", number(v));
             return Err(CliError::argument(flag, reason));
         }
     }
+    // A limit not given is each cable's own, from the model.
     let m = robot.cable_count();
-    let (lo, hi) =
-        (DVector::from_element(m, args.tension_min), DVector::from_element(m, args.tension_max));
+    let lo = args
+        .tension_min
+        .map_or_else(|| robot.tension_min().clone(), |v| DVector::from_element(m, v));
+    let hi = args
+        .tension_max
+        .map_or_else(|| robot.tension_max().clone(), |v| DVector::from_element(m, v));
+
     check_tension_limits(lo.as_slice(), hi.as_slice()).map_err(|e| match e {
         KinematicsError::InvalidTension { field, value, .. } => {
             let flag = if field == "tension_min" { "--tension-min" } else { "--tension-max" };
@@ -380,5 +388,22 @@ fn td_json<const N: usize>(robot: &DynRobot<N>, args: &TdArgs) -> CliResult<Valu
         "feasible": r.feasible,
         "residual": r.residual,
         "raw_tensions": vector(&r.raw_tensions),
+        "tension_limits": tension_limits_json(lo.as_slice(), hi.as_slice(), (args.tension_min, args.tension_max)),
     }))
+}
+
+/// The `tension_limits` object of the JSON answers of `td` and `workspace`: the limits
+/// used, per cable, and where they came from (`model`, `flags`, or `flags and model`
+/// when one flag of the pair was given).
+pub(crate) fn tension_limits_json(
+    min: &[f64],
+    max: &[f64],
+    flags: (Option<f64>, Option<f64>),
+) -> Value {
+    let source = match flags {
+        (None, None) => "model",
+        (Some(_), Some(_)) => "flags",
+        _ => "flags and model",
+    };
+    json!({ "source": source, "min": min, "max": max })
 }

@@ -236,6 +236,17 @@ fn evaluate<const N: usize>(
         let plot = SectionPlot { metric: colour, subject: Some(subject), ..SectionPlot::default() };
         write_svg(&map, &plot, path)?;
     }
-    let json = serde_json::json!({ "points": map.points(), "inside": map.inside_count, "volume": map.volume });
+    let robot = analyzer.robot();
+    let limits = super::kinematics::tension_limits_json(
+        robot.tension_min().as_slice(),
+        robot.tension_max().as_slice(),
+        (args.tension_min, args.tension_max),
+    );
+    let json = serde_json::json!({
+        "points": map.points(),
+        "inside": map.inside_count,
+        "volume": map.volume,
+        "tension_limits": limits,
+    });
     serde_json::to_string(&json).map_err(CliError::Output)
 }

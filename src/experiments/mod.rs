@@ -360,6 +360,14 @@ fn write_path_figure(
     else {
         return Ok(None);
     };
+    // The runs used these limits (run_fixed applied them the same way, or failed).
+    let mut model = model.clone();
+    if scenario.apply_tension_limits(&mut model).is_err() {
+        return Ok(None);
+    }
+    let model = &model;
+    let lowest = model.cables.iter().map(|c| c.tension_min).fold(f64::INFINITY, f64::min);
+    let highest = model.cables.iter().map(|c| c.tension_max).fold(f64::NEG_INFINITY, f64::max);
     let feasible = feasible_side_view(model, scenario, desired);
     let path = dir.join(format!("{}_path_side_view.svg", scenario.name));
     let labels = if model.motion_pattern == MotionPattern::Planar {
@@ -371,7 +379,7 @@ fn write_path_figure(
         &path,
         &format!(
             "{}: side view, limits [{:.0}, {:.0}] N, MPC - desired (dashed) and actual (solid)",
-            scenario.name, scenario.tension_min, scenario.tension_max
+            scenario.name, lowest, highest
         ),
         labels,
         desired,
@@ -382,14 +390,13 @@ fn write_path_figure(
 }
 
 /// The wrench-feasible (static equilibrium) poses of the path's plane, at the path's
-/// orientation, with the scenario's limits: the shaded region of the side view.
+/// orientation, with the limits of `model`: the shaded region of the side view.
 fn feasible_side_view(
     model: &RobotModel,
     scenario: &Scenario,
     desired: &[(f64, f64)],
 ) -> Vec<(f64, f64)> {
-    let mut model = model.clone();
-    model.set_tension_limits(scenario.tension_min, scenario.tension_max);
+    let model = model.clone();
     let pattern = model.motion_pattern;
     let (lo_a, hi_a, lo_b, hi_b) = desired.iter().fold(
         (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),

@@ -125,7 +125,7 @@ fn td_gives_tensions_and_says_infeasible_without_failing() {
             "400",
         ])
         .unwrap();
-        assert_eq!(out.as_object().unwrap().len(), 4);
+        assert_eq!(out.as_object().unwrap().len(), 5);
         assert_eq!(out["feasible"], Value::Bool(true), "{method}");
         let tau = numbers(&out["tensions"]);
         assert_eq!(tau.len(), 8);
@@ -627,4 +627,50 @@ fn td_reports_the_unclamped_closed_form() {
     for (t, r) in tau.iter().zip(&raw) {
         assert_eq!(*t, r.clamp(100.0, 150.0));
     }
+}
+
+#[test]
+fn td_takes_the_models_own_limits_without_the_flags() {
+    // A model whose cables have limits of their own, different per cable.
+    let mut model = presets::hrpcable();
+    for (i, c) in model.cables.iter_mut().enumerate() {
+        (c.tension_min, c.tension_max) = (60.0 + 5.0 * i as f64, 300.0 + 20.0 * i as f64);
+    }
+    let dir = std::env::temp_dir().join(format!("cdpr-td-limits-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("per_cable.toml");
+    cdpr_model::io::save(&model, &path).unwrap();
+    let spec = path.to_str().unwrap();
+    let base = ["td", "--robot", spec, "--pose", "0.2,-0.1,1.1,0,0,0", "--method", "qp"];
+    let out = run(&base).unwrap();
+    let limits = &out["tension_limits"];
+    assert_eq!(limits["source"], "model");
+    let (lo, hi) = (numbers(&limits["min"]), numbers(&limits["max"]));
+    assert_eq!(lo, model.cables.iter().map(|c| c.tension_min).collect::<Vec<_>>());
+    assert_eq!(hi, model.cables.iter().map(|c| c.tension_max).collect::<Vec<_>>());
+    // The library's answer with the same per-cable limits, to the last digit.
+    let robot = cdpr_model::DynRobot::<6>::new(model.clone()).unwrap();
+    let x = SVector::<f64, 6>::new(0.2, -0.1, 1.1, 0.0, 0.0, 0.0);
+    let mut td = cdpr_kinematics::tension::DynTensionDistribution::<6>::for_robot(
+        cdpr_kinematics::TdMethod::Qp,
+        &robot,
+    )
+    .unwrap();
+    let w = robot.wrench_matrix(&x);
+    let expected = td
+        .distribute(&robot.gravity_wrench(&x), &w, robot.tension_min(), robot.tension_max())
+        .unwrap();
+    assert_eq!(numbers(&out["tensions"]), expected.tensions.as_slice());
+    assert_eq!(out["feasible"], Value::Bool(true));
+    // One flag: that limit for every cable, the other the model's.
+    let mut one = base.to_vec();
+    one.extend(["--tension-max", "250"]);
+    let out = run(&one).unwrap();
+    assert_eq!(out["tension_limits"]["source"], "flags and model");
+    assert_eq!(numbers(&out["tension_limits"]["min"]), lo);
+    assert!(numbers(&out["tension_limits"]["max"]).iter().all(|&v| v == 250.0));
+    let mut both = one.clone();
+    both.extend(["--tension-min", "10"]);
+    assert_eq!(run(&both).unwrap()["tension_limits"]["source"], "flags");
+    let _ = std::fs::remove_dir_all(&dir);
 }

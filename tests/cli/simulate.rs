@@ -93,3 +93,33 @@ fn simulate_names_the_sizes_it_was_compiled_for() {
     assert!(err.contains("StandardSizes") && err.contains("(6, 16)"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn simulate_demo_runs_any_robot_with_the_models_limits() {
+    let out_dir = std::env::temp_dir().join(format!("cdpr-demo-{}", std::process::id()));
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_cdpr"))
+            .args(["simulate", "--robot", "planar4", "--scenario", "demo", "--quick", "--json"])
+            .args(extra)
+            .arg("--out")
+            .arg(&out_dir)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let report = &v["runs"][0];
+    assert_eq!(report["scenario"], "demo");
+    assert_eq!(report["tension_limits_source"], "model");
+    let model = cdpr_model::presets::planar4();
+    let lowest = model.cables.iter().map(|c| c.tension_min).fold(f64::INFINITY, f64::min);
+    assert_eq!(report["tension_min_limit"].as_f64().unwrap(), lowest);
+    assert!(report["supervisor_trip"].is_null(), "{report}");
+    // A flag overrides the model's limit, and is checked.
+    let out = run(&["--tension-max", "1e12"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--tension-max") && err.contains("1000000000000"), "{err}");
+    let _ = std::fs::remove_dir_all(&out_dir);
+}

@@ -68,6 +68,7 @@ class SimulationResult:
     controller: str
     tension_min_limit: float
     tension_max_limit: float
+    tension_limits_source: str
     max_translation_error_mm: float
     rms_translation_error_mm: float
     max_orientation_error_deg: float
@@ -118,9 +119,11 @@ def simulate(
     """Simulates ``scenario`` on ``robot`` with ``controller``, as ``cdpr simulate``.
 
     ``robot`` is a :class:`Robot` (or a preset name or model path). ``scenario`` is a
-    built-in name (``"nominal"``, ``"reduced"``: maximum tension 260 N, ``"payload"``), a
-    scenario TOML file, or a dict in the same schema (``format``, ``name``,
-    ``tension_min``, ``tension_max``, ``start``, ``segments``, ...). ``controller`` is
+    built-in name (``"nominal"``, ``"reduced"``: maximum tension 260 N, ``"payload"``;
+    ``"demo"``: a slow move chosen for ``robot`` inside its static workspace, with its
+    own tension limits), a scenario TOML file, or a dict in the same schema (``format``,
+    ``name``, ``tension_min`` and ``tension_max`` (optional: the model's), ``start``,
+    ``segments``, ...). ``controller`` is
     ``"mpc"`` (the default MPC: internal-force regularisation, the horizon from the
     dynamics), ``"mpc-paper"`` (the paper's exact cost), ``"mpc-offset-free"`` (with a
     disturbance observer) or ``"baseline"`` (computed torque with tension distribution).

@@ -178,8 +178,8 @@ fn short_scenario(target: [f64; 3], limits: (f64, f64)) -> Scenario {
     Scenario {
         format: 1,
         name: "random".into(),
-        tension_min: limits.0,
-        tension_max: limits.1,
+        tension_min: Some(limits.0),
+        tension_max: Some(limits.1),
         start: vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
         initial_dwell: 0.2,
         segments: vec![cdpr_sim::scenario::Segment {

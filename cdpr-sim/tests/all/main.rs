@@ -5,6 +5,7 @@
 mod alloc;
 mod closed_loop;
 mod common;
+mod demo;
 mod experiments;
 mod faults;
 mod limits_proptest;
