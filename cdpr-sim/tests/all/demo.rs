@@ -99,22 +99,26 @@ fn synthetic_robots(seed: u64) -> Vec<RobotModel> {
         (10.0, 10.0 + (8.0 * mass * g).max(300.0)),
     ));
 
-    // Spatial, suspended, m = n = 6: three pairs of anchors above a triangular platform.
+    // Spatial, suspended, m = n = 6 (a NIST RoboCrane): three pairs of anchors above a
+    // triangular platform, each pair pulling the two platform corners next to it.
     let radius = rng.range(1.0, 2.5);
     let height = rng.range(2.0, 4.0);
     let r = rng.range(0.1, 0.4);
     let angle = |k: f64| std::f64::consts::TAU * k / 3.0;
     let mut anchors = Vec::new();
     let mut attachments = Vec::new();
+    let sixty = std::f64::consts::FRAC_PI_3;
     for k in 0..3 {
-        let (a, b) = (angle(k as f64), angle(k as f64 + 1.0));
-        for (anchor_angle, attach_angle) in [(a + 0.25, a), (b - 0.25, a)] {
+        let a = angle(k as f64);
+        for side in [-1.0, 1.0] {
+            let anchor_angle = a + side * 0.05;
             anchors.push(Vector3::new(
                 radius * anchor_angle.cos(),
                 radius * anchor_angle.sin(),
                 height,
             ));
-            attachments.push(Vector3::new(r * attach_angle.cos(), r * attach_angle.sin(), 0.0));
+            let corner = a + side * sixty;
+            attachments.push(Vector3::new(r * corner.cos(), r * corner.sin(), 0.0));
         }
     }
     let mass = rng.range(5.0, 30.0);
