@@ -65,10 +65,10 @@ pub mod stall;
 pub mod truth;
 
 pub use cdpr_rng::Rng;
-pub use error::{LogError, Result, SimError};
+pub use error::{DivergedQuantity, Divergence, LogError, Result, SimError};
 pub use plant::{
     EncoderSettings, Fault, LoadPinSettings, MotorSettings, Payload, PlantEvent, PlantSettings,
-    SimPlant, resting_tensions,
+    SimPlant, resting_tensions, stable_step_bound,
 };
 pub use replay::{ReplayBackend, ReplayFrame};
 pub use scenario::Scenario;

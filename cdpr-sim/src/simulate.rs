@@ -17,7 +17,7 @@ use cdpr_model::{Robot, RobotModel};
 use nalgebra::SVector;
 use std::path::PathBuf;
 
-use crate::error::Result;
+use crate::error::{Result, SimError};
 use crate::plant::{PlantSettings, SimPlant};
 use crate::stall::StallingController;
 use crate::truth::TruthSource;
@@ -149,6 +149,12 @@ pub fn sim_backend<const N: usize, const M: usize>(
 
 /// [`Runner::run`] on a backend that knows the true state: each tick gets the true pose,
 /// tensions and errors ([`cdpr_hw::Tick::set_truth`]) before `observer` sees it.
+///
+/// Fails with [`SimError::Diverged`] as soon as the backend reports a divergence
+/// ([`TruthSource::divergence`]), with the supervisor's trip if one came before: that tick
+/// is not observed, nothing after it runs. The
+/// check runs at every tick, before and after a supervisor trip alike, so that a run
+/// never goes on reporting the figures of a plant that blew up.
 #[allow(clippy::too_many_arguments)]
 pub fn run_with_truth<const N: usize, const M: usize, B, C, R, K, O>(
     runner: &mut Runner<N, M>,
@@ -159,7 +165,8 @@ pub fn run_with_truth<const N: usize, const M: usize, B, C, R, K, O>(
     duration: f64,
     stop_on_trip: bool,
     observer: &mut O,
-) where
+) -> Result<()>
+where
     B: Backend<N, M> + TruthSource<N, M>,
     C: Controller<N, M>,
     R: Reference<N>,
@@ -169,6 +176,9 @@ pub fn run_with_truth<const N: usize, const M: usize, B, C, R, K, O>(
     let ticks = runner.tick_count(duration);
     while runner.ticks() < ticks {
         let mut tick = runner.tick(backend, controller, reference, clock);
+        if let Some(divergence) = backend.divergence() {
+            return Err(SimError::Diverged { divergence, trip: runner.supervisor().trip() });
+        }
         if let Some(truth) = backend.ground_truth() {
             tick.set_truth(runner.robot(), &truth.pose, &truth.tensions);
         }
@@ -177,12 +187,14 @@ pub fn run_with_truth<const N: usize, const M: usize, B, C, R, K, O>(
             break;
         }
     }
+    Ok(())
 }
 
 /// Runs a simulation in one call: builds the plant and the decorators, the runner for the
 /// nominal model, the controller's stalls, homes the estimator at the start pose, runs
 /// `controller` against `reference` for the simulation's duration, writes the CSV log, and
-/// returns the summary with the logged series.
+/// returns the summary with the logged series. A plant that diverges ends the run with
+/// [`SimError::Diverged`] (the time, the quantity, its value and the bound).
 pub fn simulate<const N: usize, const M: usize, C, R>(
     simulation: &SimulationSettings<N, M>,
     reference: &R,
@@ -225,7 +237,7 @@ where
                 duration,
                 stop,
                 &mut observers,
-            );
+            )?;
         }
         Timing::Deterministic => {
             let mut clock = ManualClock::new();
@@ -239,7 +251,7 @@ where
                 duration,
                 stop,
                 &mut observers,
-            );
+            )?;
         }
     }
     let wall_time = wall.elapsed().as_secs_f64();

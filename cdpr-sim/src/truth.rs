@@ -10,6 +10,8 @@
 use cdpr_hw::{AccelerationLimiter, VelocityLimiter};
 use nalgebra::SVector;
 
+use crate::error::Divergence;
+
 /// The true state at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundTruth<const N: usize, const M: usize> {
@@ -25,6 +27,13 @@ pub struct GroundTruth<const N: usize, const M: usize> {
 pub trait TruthSource<const N: usize, const M: usize> {
     /// The true state now, or `None` when it is not known at this instant.
     fn ground_truth(&self) -> Option<GroundTruth<N, M>>;
+
+    /// How the backend diverged, if it did: the run ends there with
+    /// [`SimError::Diverged`](crate::SimError::Diverged) ([`run_with_truth`](crate::run_with_truth)).
+    /// A backend that cannot diverge (a recorded log) keeps the default, `None`.
+    fn divergence(&self) -> Option<Divergence> {
+        None
+    }
 }
 
 impl<D: TruthSource<N, M>, const N: usize, const M: usize> TruthSource<N, M>
@@ -32,6 +41,9 @@ impl<D: TruthSource<N, M>, const N: usize, const M: usize> TruthSource<N, M>
 {
     fn ground_truth(&self) -> Option<GroundTruth<N, M>> {
         self.inner().ground_truth()
+    }
+    fn divergence(&self) -> Option<Divergence> {
+        self.inner().divergence()
     }
 }
 
@@ -41,10 +53,16 @@ impl<D: TruthSource<N, M>, const N: usize, const M: usize> TruthSource<N, M>
     fn ground_truth(&self) -> Option<GroundTruth<N, M>> {
         self.inner().ground_truth()
     }
+    fn divergence(&self) -> Option<Divergence> {
+        self.inner().divergence()
+    }
 }
 
 impl<T: TruthSource<N, M> + ?Sized, const N: usize, const M: usize> TruthSource<N, M> for &mut T {
     fn ground_truth(&self) -> Option<GroundTruth<N, M>> {
         (**self).ground_truth()
+    }
+    fn divergence(&self) -> Option<Divergence> {
+        (**self).divergence()
     }
 }

@@ -2,6 +2,8 @@
 //! external wrench on it, and the integrator step.
 
 use cdpr_model::{ErrorKind, ModelError, Robot};
+
+use crate::error::DivergedQuantity;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// The platform: pose and twist, the robot currently simulated (one per payload added),
@@ -55,6 +57,7 @@ impl<const N: usize, const M: usize> Body<N, M> {
     }
 
     /// Whether the integration produced a non-finite state (then frozen).
+    #[cfg(test)]
     pub(crate) fn diverged(&self) -> bool {
         self.diverged
     }
@@ -85,20 +88,38 @@ impl<const N: usize, const M: usize> Body<N, M> {
 
     /// One semi-implicit Euler step of `h` seconds under `cable_wrench`: the twist with the
     /// acceleration at the current state, then the pose with the new twist. A non-finite
-    /// result (or the Euler singularity) freezes the state and marks it diverged.
-    pub(crate) fn step(&mut self, h: f64, cable_wrench: &SVector<f64, N>) {
+    /// result (or the Euler singularity) freezes the state, marks it diverged and is
+    /// returned: the quantity and its value.
+    pub(crate) fn step(
+        &mut self,
+        h: f64,
+        cable_wrench: &SVector<f64, N>,
+    ) -> Option<(DivergedQuantity, f64)> {
         if self.diverged {
-            return;
+            return None;
         }
         let acceleration = self.acceleration(cable_wrench);
-        let twist = self.twist + acceleration * h;
-        match self.robots[self.active].pose_rate(&self.pose, &twist) {
-            Ok(rate) if acceleration.iter().chain(rate.iter()).all(|a| a.is_finite()) => {
-                self.twist = twist;
-                self.pose += rate * h;
+        let failure = if let Some(k) = acceleration.iter().position(|a| !a.is_finite()) {
+            Some((DivergedQuantity::Acceleration { coordinate: k }, acceleration[k]))
+        } else {
+            let twist = self.twist + acceleration * h;
+            match self.robots[self.active].pose_rate(&self.pose, &twist) {
+                Ok(rate) => match rate.iter().position(|r| !r.is_finite()) {
+                    Some(k) => Some((DivergedQuantity::PoseRate { coordinate: k }, rate[k])),
+                    None => {
+                        self.twist = twist;
+                        self.pose += rate * h;
+                        None
+                    }
+                },
+                Err(cdpr_model::SingularityError::EulerAngles { beta }) => {
+                    Some((DivergedQuantity::EulerSingularity, beta))
+                }
+                Err(_) => Some((DivergedQuantity::EulerSingularity, f64::NAN)),
             }
-            _ => self.diverged = true,
-        }
+        };
+        self.diverged = failure.is_some();
+        failure
     }
 }
 
@@ -175,8 +196,9 @@ mod tests {
 
         let mut nan = SVector::<f64, 6>::zeros();
         nan[2] = f64::NAN;
-        b.step(1e-3, &nan);
+        let failure = b.step(1e-3, &nan);
         assert!(b.diverged());
+        assert!(matches!(failure, Some((DivergedQuantity::Acceleration { .. }, v)) if v.is_nan()));
         assert_eq!(b.pose, x);
         b.step(1e-3, &SVector::zeros());
         assert_eq!(b.pose, x, "a diverged state stays frozen");

@@ -28,19 +28,50 @@
 //!
 //! # Integrator
 //!
-//! Semi-implicit (symplectic) Euler at a fixed step (default 0.1 ms): the twist is updated
-//! with the acceleration at the current state, then the pose with the new twist
+//! Semi-implicit (symplectic) Euler at a fixed step: the twist is updated with the
+//! acceleration at the current state, then the pose with the new twist
 //! (`x += h T(psi)^-1 t_new`), the motor velocity with the lag, then the motor angle with the
 //! new velocity. Why: it costs one force evaluation per step (RK4 costs four, and the
 //! closed loop must simulate 38 s at 10 kHz in well under a second); being symplectic, it
 //! keeps the energy of the conservative cable-platform oscillation bounded (error O(h), no
-//! drift) where explicit Euler would pump energy in; and it is stable for `omega h < 2`,
-//! while the stiffest mode of HRPCable is far below that: `omega_max = 479 rad/s`
-//! (76 Hz, `omega h = 0.048` at 0.1 ms) at the pose of the statically feasible region
-//! with the shortest cable (1.78 m, at (-2, 0.75, 0.9) m), 452 rad/s at (0, 0, 1) m
-//! ([`SimPlant::stiffest_mode`]; the test finds that pose, checks the bound, and checks
-//! that the same scheme does blow up at `omega h = 2.2`). The cable damping is evaluated
-//! explicitly; its rate `h sum c_i / m` is below 0.1.
+//! drift) where explicit Euler would pump energy in.
+//!
+//! # Step and stability
+//!
+//! The step comes from the robot. With the cable damping evaluated explicitly, the scheme
+//! is stable on a mode of angular frequency `omega` and damping rate `gamma` for
+//! `h < 2 / (gamma / 2 + sqrt(omega^2 + gamma^2 / 4))` ([`stable_step_bound`]; `2 / omega`
+//! undamped). The cable damping `D / l0_i` is proportional to the stiffness `EA / l0_i`, so
+//! `gamma = (D / EA) omega^2` and the stiffest mode sets the bound: `omega_max^2` is the
+//! largest eigenvalue of `M^-1 W diag(EA / l0_i) W^T`. [`SimPlant::new`] evaluates it at
+//! the start pose with every cable counted taut, and takes [`STEP_SAFETY_FACTOR`] (1/2)
+//! times the bound, at most [`MAX_STEP`] (0.1 ms). A user step ([`PlantSettings::step`])
+//! above the bound is refused ([`SimError::StepAboveStabilityBound`]); a needed step below
+//! [`MIN_STEP`] too ([`SimError::StepTooSmall`]: more than 1e4 sub-steps per 1 ms tick).
+//!
+//! The cables shorten as the platform moves, so the bound moves too. Rather than a
+//! shortest cable length fixed beforehand (the model does not say how close to an anchor a
+//! run goes, and a floor of a few millimetres would make every robot crawl), each
+//! [`SimPlant::advance`] (one per tick of a run) re-evaluates the bound at the current
+//! state, allocation-free (a trace bound first, the eigenvalues by Jacobi rotations only
+//! when that is not enough), and stops the plant with a [`Divergence`] of the step when the
+//! step is above it. The factor 1/2 leaves room for a cable to shorten to about half its
+//! start length first. HRPCable's bound is 2.9 ms at (0, 0, 1) m (`omega_max = 452 rad/s`)
+//! and 2.6 ms at the pose of the statically feasible region with the shortest cable
+//! (479 rad/s, 1.78 m at (-2, 0.75, 0.9) m, [`SimPlant::stiffest_mode`]), far above 0.1 ms:
+//! its step is the cap and its runs are those of the former fixed step. On a 1 m frame with
+//! a 0.3 kg, 5 cm platform on 6 mm steel ropes the damping term binds
+//! (`omega_max = 1.42e4 rad/s`, bound 5.0 us) and the step is 2.5 us; at 0.1 ms that robot
+//! diverged within 0.5 ms.
+//!
+//! # Divergence
+//!
+//! After each step the plant checks its state: a non-finite acceleration, pose rate or
+//! cable length, the Euler-angle singularity, or a tension beyond [`TENSION_BOUND_FACTOR`]
+//! (10) times the largest tension limit of the model records a [`Divergence`] (time,
+//! quantity, value, bound) and freezes the plant there.
+//! [`crate::run_with_truth`] and [`crate::simulate()`] end the run with
+//! [`SimError::Diverged`], so that a run never reports the figures of a plant that blew up.
 //!
 //! # Start
 //!
@@ -54,26 +85,31 @@ mod cables;
 pub mod drives;
 pub mod events;
 pub mod sensors;
+mod stability;
 
 pub use drives::MotorSettings;
 pub use events::{Fault, Payload, PlantEvent};
 pub use sensors::{EncoderSettings, LoadPinSettings};
+pub use stability::{
+    MAX_STEP, MIN_STEP, STEP_SAFETY_FACTOR, TENSION_BOUND_FACTOR, stable_step_bound,
+};
 
-use cdpr_hw::error::{finite, positive};
+use cdpr_hw::error::{finite, non_negative, positive};
 use cdpr_hw::hardware::{
     Backend, DriveFault, DriveFeedback, TensionReading, TensionSensors, WinchDrives,
 };
 use cdpr_kinematics::equilibrium::equilibrium_tensions;
 use cdpr_model::{Robot, RobotModel};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 
-use crate::error::{HwError, Result, SimError};
+use crate::error::{DivergedQuantity, Divergence, HwError, Result, SimError};
 use crate::truth::{GroundTruth, TruthSource};
 use body::Body;
 use cables::Cables;
 use drives::Drives;
 use events::{Action, Schedule};
 use sensors::{Encoders, LoadPins};
+use stability::stiffest_mode_squared;
 
 /// Everything that defines a simulated plant.
 ///
@@ -93,8 +129,14 @@ use sensors::{Encoders, LoadPins};
 pub struct PlantSettings<const N: usize, const M: usize> {
     /// The plant's own robot model (the truth; the controller may use another).
     pub model: RobotModel,
-    /// Integration step (s), default 1e-4.
-    pub step: f64,
+    /// The user's integration step (s); `None` (the default) derives it from the robot:
+    /// [`STEP_SAFETY_FACTOR`] times the stability bound at the start pose, at most
+    /// [`MAX_STEP`] ([`SimPlant::new`]).
+    pub step: Option<f64>,
+    /// Whether [`SimPlant::new`] refuses a user step above the stability bound and the
+    /// plant stops when the state outgrows its step (default true; false only for studies
+    /// of the integrator itself, see [`PlantSettings::unchecked_step`]).
+    pub check_step: bool,
     /// Start pose, at rest.
     pub start_pose: SVector<f64, N>,
     /// Start tensions (must balance gravity at the start pose); `None` computes a tension
@@ -117,12 +159,13 @@ pub struct PlantSettings<const N: usize, const M: usize> {
 }
 
 impl<const N: usize, const M: usize> PlantSettings<N, M> {
-    /// Defaults for `model` starting at `start_pose`: 0.1 ms step, 1 ms actuation delay,
+    /// Defaults for `model` starting at `start_pose`: the step from the robot, 1 ms actuation delay,
     /// the default motor, load pins and encoders, no events or faults, seed 1.
     pub fn new(model: RobotModel, start_pose: SVector<f64, N>) -> Self {
         PlantSettings {
             model,
-            step: 1e-4,
+            step: None,
+            check_step: true,
             start_pose,
             start_tensions: None,
             motor: MotorSettings::default(),
@@ -141,9 +184,19 @@ impl<const N: usize, const M: usize> PlantSettings<N, M> {
         self.load_pins.bias = SVector::zeros();
         self
     }
-    /// Sets the integration step (s).
+    /// Sets the integration step (s), instead of the one derived from the robot.
+    /// [`SimPlant::new`] refuses it above the stability bound.
     pub fn step(mut self, step: f64) -> Self {
-        self.step = step;
+        self.step = Some(step);
+        self
+    }
+    /// Sets the integration step (s) without the stability checks: neither
+    /// [`SimPlant::new`] nor the run compare it with the bound, so that a study of the
+    /// integrator can run it beyond. The divergence checks stay: a run that blows up still
+    /// stops with [`SimError::Diverged`].
+    pub fn unchecked_step(mut self, step: f64) -> Self {
+        self.step = Some(step);
+        self.check_step = false;
         self
     }
     /// Sets the start tensions (they must balance gravity at the start pose).
@@ -214,24 +267,33 @@ pub struct SimPlant<const N: usize, const M: usize> {
     schedule: Schedule<N>,
     step: f64,
     steps: u64,
+    /// Whether the run checks the step against the bound at each [`SimPlant::advance`].
+    check_step: bool,
+    /// `beta = D / EA` (s): a mode's damping rate is `beta omega^2` (see `stability`).
+    damping_time: f64,
+    /// [`TENSION_BOUND_FACTOR`] times the largest tension limit (N).
+    tension_bound: f64,
+    /// The first divergence; the state is frozen from then on.
+    divergence: Option<Divergence>,
 }
 
 impl<const N: usize, const M: usize> SimPlant<N, M> {
     /// Builds the plant at rest in static equilibrium at the start pose. Fails naming the
     /// setting at fault, or when the start pose cannot be held within the tension limits.
+    ///
+    /// The integration step: the user's ([`PlantSettings::step`]), refused with
+    /// [`SimError::StepAboveStabilityBound`] above the stability bound at the start pose;
+    /// or, by default, [`STEP_SAFETY_FACTOR`] times that bound, at most [`MAX_STEP`],
+    /// refused with [`SimError::StepTooSmall`] below [`MIN_STEP`]. The bound is
+    /// [`stable_step_bound`] of the stiffest mode at the start pose, every cable counted
+    /// taut (a slack cable may tighten within a step), with the damping rate of that mode
+    /// (see [`SimPlant::stability_bound`]).
     pub fn new(settings: &PlantSettings<N, M>) -> Result<Self> {
         let robot = Robot::<N, M>::new(settings.model.clone())?;
-        let step = positive("plant.step", settings.step)?;
+        if let Some(step) = settings.step {
+            positive("plant.step", step)?;
+        }
         let winch = &robot.model().winch;
-        let quick_stop =
-            cdpr_hw::safe_stop::drive_quick_stop_deceleration(&robot, &settings.start_pose);
-        let drives = Drives::new(
-            &settings.motor,
-            settings.actuation_delay,
-            step,
-            winch.motor_speed_limit,
-            quick_stop,
-        )?;
         let pins = LoadPins::new(&settings.load_pins, settings.seed)?;
         let encoders = Encoders::new(&settings.encoder)?;
         let cable = &robot.model().cable_properties;
@@ -261,6 +323,8 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
         let lengths = robot.lengths(&x0);
         let free_length_ref =
             SVector::from_fn(|i, _| lengths[i] / (1.0 + tau0[i] / axial_stiffness));
+        let damping_time =
+            non_negative("model.cable_properties.damping", cable.damping)? / axial_stiffness;
         let cables = Cables::new(
             free_length_ref,
             winch.drum_radius / winch.gear_ratio,
@@ -269,7 +333,58 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
         );
         let (robots, schedule) = Schedule::new(&robot, &settings.events, &settings.faults)?;
         let body = Body::new(robots, x0)?;
-        let mut plant = SimPlant { body, cables, drives, pins, encoders, schedule, step, steps: 0 };
+        let stiffness = SVector::from_fn(|i, _| axial_stiffness / free_length_ref[i]);
+        let omega_squared = stiffest_mode_squared(&robot, &x0, &stiffness, None);
+        let bound = stable_step_bound(omega_squared, damping_time * omega_squared);
+        if bound.is_nan() {
+            // The mass matrix at the start pose is not positive definite.
+            return Err(
+                cdpr_model::ModelError::new(cdpr_model::ErrorKind::SingularMassMatrix).into()
+            );
+        }
+        let omega = omega_squared.sqrt();
+        let step = match settings.step {
+            Some(step) if settings.check_step && step > bound => {
+                return Err(SimError::StepAboveStabilityBound {
+                    field: "plant.step",
+                    value: step,
+                    bound,
+                    omega,
+                });
+            }
+            Some(step) => step,
+            None => {
+                let step = (STEP_SAFETY_FACTOR * bound).min(MAX_STEP);
+                if step < MIN_STEP {
+                    return Err(SimError::StepTooSmall { step, limit: MIN_STEP, omega });
+                }
+                step
+            }
+        };
+        let quick_stop =
+            cdpr_hw::safe_stop::drive_quick_stop_deceleration(&robot, &settings.start_pose);
+        let drives = Drives::new(
+            &settings.motor,
+            settings.actuation_delay,
+            step,
+            winch.motor_speed_limit,
+            quick_stop,
+        )?;
+        let tension_bound = TENSION_BOUND_FACTOR * robot.tension_max().max();
+        let mut plant = SimPlant {
+            body,
+            cables,
+            drives,
+            pins,
+            encoders,
+            schedule,
+            step,
+            steps: 0,
+            check_step: settings.check_step,
+            damping_time,
+            tension_bound,
+            divergence: None,
+        };
         plant.apply_actions();
         plant.update_forces();
         plant.pins.sample(&plant.cables.tensions);
@@ -330,10 +445,24 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
         self.cables.free_length(i, self.drives.angle[i])
     }
 
-    /// Whether the integration produced a non-finite state or a singular mass matrix
-    /// (the state is then frozen).
+    /// Whether the plant diverged ([`SimPlant::divergence`]; the state is then frozen).
     pub fn diverged(&self) -> bool {
-        self.body.diverged()
+        self.divergence.is_some()
+    }
+
+    /// The first divergence: a non-finite state, a tension beyond the physical bound
+    /// ([`TENSION_BOUND_FACTOR`] times the largest tension limit), or (with the step
+    /// checked) a state whose stability bound fell below the step. The plant stops there:
+    /// time no longer advances and the state stays the one that failed the check (for a
+    /// non-finite acceleration or pose rate, the last finite one).
+    pub fn divergence(&self) -> Option<Divergence> {
+        self.divergence
+    }
+
+    /// The physical bound on the tensions (N): [`TENSION_BOUND_FACTOR`] times the largest
+    /// tension limit of the model.
+    pub fn tension_bound(&self) -> f64 {
+        self.tension_bound
     }
 
     /// Overrides the platform state, for tests and studies (forces are recomputed).
@@ -370,8 +499,6 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
     /// the geometric stiffness of the tensions, `tau_i / l_i`, is orders of magnitude
     /// smaller and neglected).
     pub fn stiffest_mode(&self) -> f64 {
-        let robot = self.robot();
-        let w = robot.wrench_matrix(&self.body.pose);
         let k = SVector::<f64, M>::from_fn(|i, _| {
             if self.cables.lengths[i] > self.free_length(i) {
                 self.cables.axial_stiffness / self.free_length(i)
@@ -379,19 +506,49 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
                 0.0
             }
         });
-        let stiffness: SMatrix<f64, N, N> =
-            w * SMatrix::<f64, M, M>::from_diagonal(&k) * w.transpose();
-        let mass = robot.mass_matrix(&self.body.pose);
-        // Symmetric form L^-1 K L^-T with M = L L^T has the eigenvalues of M^-1 K.
-        let Some(chol) = mass.cholesky() else { return f64::NAN };
-        let l = chol.l();
-        let Some(l_inv) = l.try_inverse() else { return f64::NAN };
-        let sym = l_inv * stiffness * l_inv.transpose();
-        let sym = (sym + sym.transpose()) * 0.5;
-        // Dynamic storage: nalgebra's eigen-decomposition needs dimension bounds that a
-        // generic const N does not carry (not on the per-step path).
-        let dynamic = nalgebra::DMatrix::from_fn(N, N, |r, c| sym[(r, c)]);
-        dynamic.symmetric_eigenvalues().max().max(0.0).sqrt()
+        stiffest_mode_squared(self.robot(), &self.body.pose, &k, None).sqrt()
+    }
+
+    /// The integrator's stability bound at the current state (s): [`stable_step_bound`]
+    /// of the stiffest mode with every cable counted taut at its current free length (a
+    /// slack cable may tighten within a step) and that mode's damping rate
+    /// `(D / EA) omega^2` (the cable damping is stiffness-proportional; see the module
+    /// docs). NaN when the mass matrix is not positive definite.
+    pub fn stability_bound(&self) -> f64 {
+        self.bound_at_current_state(None)
+    }
+
+    /// The bound at the current state; with `quick`, the cheap upper bound of the mode
+    /// (the trace) is taken when it already shows the step stable (allocation-free).
+    fn bound_at_current_state(&self, quick: Option<f64>) -> f64 {
+        let k =
+            SVector::<f64, M>::from_fn(|i, _| self.cables.axial_stiffness / self.free_length(i));
+        let quick = quick.map(|step| (step, self.damping_time));
+        let omega_squared = stiffest_mode_squared(self.robot(), &self.body.pose, &k, quick);
+        stable_step_bound(omega_squared, self.damping_time * omega_squared)
+    }
+
+    /// The first tension beyond the physical bound or non-finite, or length not finite.
+    fn check_cables(&self) -> Option<Divergence> {
+        let time = self.time();
+        for i in 0..M {
+            let length = self.cables.lengths[i];
+            if !length.is_finite() {
+                let quantity = DivergedQuantity::Length { cable: i };
+                return Some(Divergence { time, quantity, value: length, bound: f64::INFINITY });
+            }
+            let tension = self.cables.tensions[i];
+            if tension.is_nan() || tension > self.tension_bound {
+                let quantity = DivergedQuantity::Tension { cable: i };
+                return Some(Divergence {
+                    time,
+                    quantity,
+                    value: tension,
+                    bound: self.tension_bound,
+                });
+            }
+        }
+        None
     }
 
     /// Lengths, tensions and the cable wrench at the current state.
@@ -433,21 +590,52 @@ impl<const N: usize, const M: usize> SimPlant<N, M> {
     /// One integration step (see the module docs): the platform, then the motors, then the
     /// actions and commands due, the forces at the new state and the load pins' sample if
     /// one is due.
+    ///
+    /// Then the checks: a non-finite state or a tension beyond [`SimPlant::tension_bound`]
+    /// records the [`SimPlant::divergence`] and freezes the plant (a step of a diverged
+    /// plant does nothing).
     pub fn step(&mut self) {
-        self.body.step(self.step, &self.cables.wrench);
+        if self.divergence.is_some() {
+            return;
+        }
+        if let Some((quantity, value)) = self.body.step(self.step, &self.cables.wrench) {
+            let time = (self.steps + 1) as f64 * self.step;
+            self.divergence = Some(Divergence { time, quantity, value, bound: f64::INFINITY });
+            return;
+        }
         self.drives.step(self.step);
         self.steps += 1;
         self.apply_actions();
         self.drives.apply_due(self.time() + 0.5 * self.step);
         self.update_forces();
+        if let Some(divergence) = self.check_cables() {
+            self.divergence = Some(divergence);
+            return;
+        }
         if self.pins.due(self.time(), self.step) {
             self.pins.sample(&self.cables.tensions);
         }
     }
 
-    /// Integrates until the simulated time reaches `time` (to within half a step).
+    /// Integrates until the simulated time reaches `time` (to within half a step), or
+    /// until the plant diverges. With the step checked, first compares the step with the
+    /// stability bound of the current state ([`SimPlant::stability_bound`], once per call:
+    /// once per tick of a run) and stops with a divergence when it is above: the cables got
+    /// stiffer than the step was sized for.
     pub fn advance(&mut self, time: f64) {
-        while self.time() < time - 0.5 * self.step {
+        if self.divergence.is_some() || self.time() >= time - 0.5 * self.step {
+            return;
+        }
+        if self.check_step {
+            let bound = self.bound_at_current_state(Some(self.step));
+            if bound.is_nan() || self.step > bound {
+                let quantity = DivergedQuantity::Step;
+                let (time, value) = (self.time(), self.step);
+                self.divergence = Some(Divergence { time, quantity, value, bound });
+                return;
+            }
+        }
+        while self.divergence.is_none() && self.time() < time - 0.5 * self.step {
             self.step();
         }
     }
@@ -504,5 +692,9 @@ impl<const N: usize, const M: usize> TruthSource<N, M> for SimPlant<N, M> {
             twist: self.body.twist,
             tensions: self.cables.tensions,
         })
+    }
+
+    fn divergence(&self) -> Option<Divergence> {
+        self.divergence
     }
 }

@@ -69,12 +69,12 @@ fn measure_run<C: Controller<6, 8>>(
     let mut clock = ManualClock::new();
     runner.start(&mut backend, &mut clock, &start()).unwrap();
     let (b, c, o) = (&mut backend, &mut controller, &mut observers);
-    run_with_truth(&mut runner, b, c, &path, &mut clock, 0.02, false, o);
+    run_with_truth(&mut runner, b, c, &path, &mut clock, 0.02, false, o).unwrap();
     let info = allocation_counter::measure(|| {
         // Through the payload, the wrench, the move, the hand-over of several batches of
         // records to the CSV writer thread (waiting for an empty one when the writer is
         // behind), the stall and the trip.
-        run_with_truth(&mut runner, b, c, &path, &mut clock, 1.0, false, o);
+        run_with_truth(&mut runner, b, c, &path, &mut clock, 1.0, false, o).unwrap();
     });
     let reason = runner.supervisor().trip().unwrap().reason.name();
     let s = observers.finish(&runner, controller.name(), 0.0).unwrap();

@@ -245,7 +245,8 @@ fn nothing_goes_out_until_an_explicit_reset() {
     let mut records = Recorder::for_run(&runner, 0.5);
     let hover = Hover(start());
     runner.start(&mut plant, &mut clock, &start()).unwrap();
-    run_with_truth(&mut runner, &mut plant, &mut c, &hover, &mut clock, 0.2, false, &mut records);
+    run_with_truth(&mut runner, &mut plant, &mut c, &hover, &mut clock, 0.2, false, &mut records)
+        .unwrap();
     assert_eq!(runner.supervisor().trip().unwrap().reason.name(), "missed_deadlines");
     // The stall is long over, yet the hold stays: the controlled stop holds the pose, the
     // controller does not run.
@@ -254,7 +255,8 @@ fn nothing_goes_out_until_an_explicit_reset() {
     assert!(last.motor_commands.amax() < 6.0, "{}", last.motor_commands);
     let tripped_at = runner.supervisor().trip().unwrap().time;
     runner.reset_supervisor();
-    run_with_truth(&mut runner, &mut plant, &mut c, &hover, &mut clock, 0.4, false, &mut records);
+    run_with_truth(&mut runner, &mut plant, &mut c, &hover, &mut clock, 0.4, false, &mut records)
+        .unwrap();
     assert!(runner.supervisor().trip().is_none(), "{:?}", runner.supervisor().trip());
     assert!(tripped_at < 0.1);
     let after_reset: Vec<_> = records.records().iter().filter(|r| r.time > 0.2).collect();

@@ -118,7 +118,7 @@ proptest! {
         let mut clock = ManualClock::new();
         runner.start(&mut backend, &mut clock, &start()).unwrap();
         let (b, o) = (&mut backend, &mut observers);
-        run_with_truth(&mut runner, b, &mut c, &Hover(start()), &mut clock, 0.1, false, o);
+        run_with_truth(&mut runner, b, &mut c, &Hover(start()), &mut clock, 0.1, false, o).unwrap();
         let s = observers.finish(&runner, "scripted", 0.0).unwrap();
         let m = backend.inner().inner();
         prop_assert_eq!(m.count, 101);

@@ -14,4 +14,5 @@ mod safe_stop;
 mod scenario;
 mod scenario_proptest;
 mod stall;
+mod stiff_plant;
 mod truth;

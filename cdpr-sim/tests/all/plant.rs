@@ -46,7 +46,7 @@ fn energy_error(step: f64, duration: f64) -> (f64, f64, f64, f64) {
     let mut m = model();
     conservative(&mut m);
     let mut cfg = PlantSettings::new(m, start());
-    cfg.step = step;
+    cfg.step = Some(step);
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
     let e_static = plant.energy();
     // A small push: the oscillation stays well inside the cables' stretch (0.3 mm), so
@@ -143,9 +143,9 @@ fn integrator_is_stable_at_the_shortest_cable_and_the_bound_is_sharp() {
     // (Undamped; gravity stays, it does not change the stiffness.)
     let mut m = model();
     m.cable_properties.damping = 0.0;
-    let mut cfg = PlantSettings::new(m, x);
+    let cfg = PlantSettings::new(m, x);
     let undamped = SimPlant::<6, 8>::new(&cfg).unwrap();
-    cfg.step = 2.2 / undamped.stiffest_mode();
+    let cfg = cfg.unchecked_step(2.2 / undamped.stiffest_mode());
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
     let e_rest = plant.energy();
     plant.set_state(
@@ -277,7 +277,7 @@ fn motor_velocity_loop_is_a_first_order_lag_with_limits_and_delay() {
     let tc = cfg.motor.time_constant;
     for k in 1..=50 {
         plant.step();
-        let t = k as f64 * cfg.step;
+        let t = k as f64 * plant.step_size();
         let expected = 10.0 * (1.0 - (-t / tc).exp());
         assert!((plant.motor_velocities()[0] - expected).abs() < 1e-9, "t = {t}");
     }
@@ -287,12 +287,14 @@ fn motor_velocity_loop_is_a_first_order_lag_with_limits_and_delay() {
     plant.command_velocity(&T::repeat(600.0));
     plant.advance(0.005);
     assert!((plant.motor_velocities()[0] - cfg.motor.acceleration_limit * 0.005).abs() < 1e-6);
-    // Speed limit.
+    // Speed limit, paying out (winding in at full speed for 0.2 s would stretch the cables
+    // far past their physical bound: the plant would stop with a divergence).
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
     plant.enable().unwrap();
-    plant.command_velocity(&T::repeat(1e4));
+    plant.command_velocity(&T::repeat(-1e4));
     plant.advance(0.2);
-    assert!((plant.motor_velocities()[0] - model().winch.motor_speed_limit).abs() < 1e-9);
+    assert!(!plant.diverged(), "{:?}", plant.divergence());
+    assert!((plant.motor_velocities()[0] + model().winch.motor_speed_limit).abs() < 1e-9);
     // Actuation delay and disabled drives.
     cfg.actuation_delay = 1e-3;
     let mut plant = SimPlant::<6, 8>::new(&cfg).unwrap();
@@ -386,7 +388,7 @@ fn invalid_configurations_name_the_field() {
         (
             {
                 let mut c = PlantSettings::new(model(), start());
-                c.step = 0.0;
+                c.step = Some(0.0);
                 c
             },
             "plant.step",

@@ -89,7 +89,8 @@ fn a_replayed_log_gives_the_truth_statistics_of_the_original_run() {
         0.2,
         false,
         &mut observers,
-    );
+    )
+    .unwrap();
     let replayed = observers.finish(&runner, "mpc", 0.0).unwrap();
     assert_eq!(replayed.tracking, original.tracking);
     assert_eq!(replayed.estimation_error, original.estimation_error);
