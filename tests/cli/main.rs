@@ -10,6 +10,7 @@ mod kinematics;
 mod limits;
 mod model;
 mod own_robot_size;
+mod plant_divergence;
 mod plot;
 mod qp_proptest;
 mod simulate;
