@@ -406,3 +406,17 @@ def test_the_stubs_name_every_item_of_the_extension():
                     assert attr in members, f"{name}.{attr}"
         elif callable(value):
             assert name in functions, name
+
+
+def test_simulate_takes_the_models_limits_without_the_scenarios(robot):
+    scenario = {
+        "format": 1, "name": "hold", "start": [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+        "initial_dwell": 0.2,
+    }
+    run = cdpr.simulate(robot, scenario, "baseline")
+    assert run.tension_limits_source == "model"
+    assert run.tension_min_limit == min(robot.tension_min)
+    assert run.tension_max_limit == max(robot.tension_max)
+    capped = cdpr.simulate(robot, dict(scenario, tension_max=300.0), "baseline")
+    assert capped.tension_limits_source == "scenario"
+    assert capped.tension_max_limit == 300.0

@@ -211,7 +211,8 @@ TIMING_FIELDS = {"wall_s", "controller_time_median_us", "controller_time_p99_us"
 
 
 @pytest.mark.parametrize("scenario,controller", [("reduced", "mpc"), ("payload", "baseline"),
-                                                 ("payload", "mpc-offset-free")])
+                                                 ("payload", "mpc-offset-free"),
+                                                 ("demo", "baseline")])
 def test_simulate(cli, tmp_path, scenario, controller):
     expected = cli.json("simulate", "--robot", "hrpcable", "--scenario", scenario,
                         "--controller", controller, "--quick", "--json",

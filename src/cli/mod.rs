@@ -48,7 +48,7 @@ pub enum Command {
     Fk(kinematics::FkArgs),
     /// Tension distribution: W tau + w = 0 within the limits.
     Td(kinematics::TdArgs),
-    /// Simulate a scenario (nominal, reduced, payload, or a file) on the simulated plant.
+    /// Simulate a scenario (nominal, reduced, payload, demo, or a file) on the simulated plant.
     Simulate(simulate::SimulateArgs),
     /// Workspace analysis on a grid (wrench-feasible, wrench-closure, interference).
     Workspace(workspace::WorkspaceArgs),
