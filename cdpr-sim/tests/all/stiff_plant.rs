@@ -277,8 +277,8 @@ fn the_safe_state_after_a_trip_holds_the_tensions() {
     let scenario = cdpr_sim::Scenario {
         format: 1,
         name: "corner".into(),
-        tension_min: 65.76118219048317,
-        tension_max: 200.0,
+        tension_min: Some(65.76118219048317),
+        tension_max: Some(200.0),
         start: vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
         initial_dwell: 0.2,
         segments: vec![cdpr_sim::scenario::Segment {
