@@ -21,7 +21,8 @@
 use cdpr_kinematics::{TdMethod, TdStatus, TensionDistribution};
 use cdpr_model::Robot;
 use cdpr_model::pose::rotation_log;
-use nalgebra::{SVector, Vector6};
+// `ComplexField` for sqrt without std (libm).
+use nalgebra::{ComplexField, SVector, Vector6};
 
 use crate::prediction::all_finite;
 use crate::settings::{DEFAULT_SAMPLING_TIME, SettingsError, check_tension_limits};
@@ -78,9 +79,76 @@ pub struct ComputedTorqueSettings<const N: usize, const M: usize> {
 
 impl<const N: usize, const M: usize> Default for ComputedTorqueSettings<N, M> {
     /// `omega_n = 10 rad/s`, `dt = 10 ms`, integral limit 0.05, the improved closed form,
-    /// clamped.
+    /// clamped: HRPCable's values of [`ComputedTorqueSettings::for_robot`].
     fn default() -> Self {
         Self::with_bandwidth(10.0)
+    }
+}
+
+/// `omega_n dt` of the sample-time bound of [`bandwidth`]: the closed-loop poles at
+/// `-omega_n` map to `exp(-0.1) = 0.905` in the sampled loop, ten samples per time
+/// constant, where the zero-order hold's half-sample delay costs about 3 degrees of phase
+/// at `omega_n` (HRPCable at 10 ms: 10 rad/s, the former fixed default).
+pub const BANDWIDTH_TIMES_SAMPLE_TIME: f64 = 0.1;
+
+/// How far below the fastest cable-platform mode the bound of [`bandwidth`] keeps
+/// `omega_n`: a decade, so that the rigid-body model the computed torque inverts (stiff
+/// cables) holds at the closed loop's frequencies.
+pub const MODE_SEPARATION: f64 = 10.0;
+
+/// The fastest cable-platform mode at `pose` (rad/s): `sqrt(lambda_max(M^-1 W K W^T))`
+/// with `K = diag(EA / l_i)` the cables' axial stiffnesses at their lengths `l_i` at
+/// `pose` and `M` the mass matrix; the platform on its cables as springs, with the
+/// winches held. `None` when `M` is not positive definite or a number is not finite.
+pub fn fastest_cable_mode<const N: usize, const M: usize>(
+    robot: &Robot<N, M>,
+    pose: &SVector<f64, N>,
+) -> Option<f64> {
+    let w = robot.wrench_matrix(pose);
+    let lengths = robot.lengths(pose);
+    let axial = robot.model().cable_properties.axial_stiffness;
+    let stiffness = SVector::<f64, M>::from_fn(|i, _| axial / lengths[i]);
+    // Dynamic matrices: the symmetric eigenvalues of a const-generic size need `N - 1`.
+    let platform_stiffness = nalgebra::DMatrix::<f64>::from_fn(N, N, |r, c| {
+        (0..M).map(|i| w[(r, i)] * w[(c, i)] * stiffness[i]).sum()
+    });
+    let mass = robot.mass_matrix(pose);
+    let mass = nalgebra::DMatrix::<f64>::from_fn(N, N, |r, c| mass[(r, c)]);
+    if !(all_finite(platform_stiffness.as_slice()) && all_finite(mass.as_slice())) {
+        return None;
+    }
+    // lambda(M^-1 S) = lambda(L^-1 S L^-T) with M = L L^T: a symmetric problem.
+    let chol = mass.cholesky()?;
+    let l = chol.l();
+    let half = l.solve_lower_triangular(&platform_stiffness)?;
+    let symmetric = l.solve_lower_triangular(&half.transpose())?;
+    let symmetric = (&symmetric + symmetric.transpose()) * 0.5;
+    let largest = symmetric.symmetric_eigenvalues().max();
+    let mode = ComplexField::sqrt(largest.max(0.0));
+    (mode.is_finite() && mode > 0.0).then_some(mode)
+}
+
+/// The default bandwidth `omega_n` (rad/s) of the baseline for `robot` at `pose` with
+/// sample time `dt` (s):
+///
+/// ```text
+/// omega_n = min(BANDWIDTH_TIMES_SAMPLE_TIME / dt, omega_fastest / MODE_SEPARATION)
+/// ```
+///
+/// with `omega_fastest` the [fastest cable-platform mode](fastest_cable_mode): the
+/// sampled loop and the elastic cables both bound how fast the computed torque may close
+/// its loop. On HRPCable at (0, 0, 1) m the mode is 452 rad/s and the sample time
+/// binds: 10 rad/s at 10 ms. Without a mode (a pose where it cannot be evaluated) the
+/// sample-time bound alone.
+pub fn bandwidth<const N: usize, const M: usize>(
+    robot: &Robot<N, M>,
+    pose: &SVector<f64, N>,
+    dt: f64,
+) -> f64 {
+    let sampled = BANDWIDTH_TIMES_SAMPLE_TIME / dt;
+    match fastest_cable_mode(robot, pose) {
+        Some(mode) => sampled.min(mode / MODE_SEPARATION),
+        None => sampled,
     }
 }
 
@@ -98,6 +166,15 @@ impl<const N: usize, const M: usize> ComputedTorqueSettings<N, M> {
             limit_handling: LimitHandling::Clamp,
             tension_limits: None,
         }
+    }
+
+    /// The default gains for `robot` around `pose` at sample time `dt` (s): a triple pole
+    /// at `-omega_n` ([`ComputedTorqueSettings::with_bandwidth`]) with `omega_n` the
+    /// [`bandwidth`] the sample time and the cables allow; the other fields as
+    /// [`Default`]. HRPCable at 10 ms: `omega_n = 10 rad/s`, the [`Default`] (test
+    /// `baseline_bandwidth_of_hrpcable_is_the_former_default`).
+    pub fn for_robot(robot: &Robot<N, M>, pose: &SVector<f64, N>, dt: f64) -> Self {
+        Self::with_bandwidth(bandwidth(robot, pose, dt)).sampling_time(dt)
     }
 
     /// Sets the sampling time (s).

@@ -154,6 +154,93 @@ pub const MAX_DYNAMICS_HORIZON: usize = 100;
 /// 2.57 mm at 0.5; the commanded total variation stays within 2 % over that range.
 pub const DEFAULT_OBSERVER_GAIN: f64 = 0.3;
 
+/// The physical scales of a robot that its default weights and gains are normalised by
+/// ([`RobotScales::of`]; `docs/mpc.md`, weights for any robot).
+///
+/// ```
+/// use cdpr_model::{Robot, presets};
+/// use cdpr_mpc::settings::RobotScales;
+/// let robot = Robot::<6, 8>::new(presets::hrpcable())?;
+/// let scales = RobotScales::of(&robot);
+/// assert_eq!(scales, RobotScales::HRPCABLE);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotScales {
+    /// The platform's mass `m` (kg).
+    pub mass: f64,
+    /// The frame's length scale `L` (m): the smallest non-zero extent of the box of the
+    /// cable anchors (a planar robot's flat direction is left out).
+    pub length: f64,
+    /// The tension range `R` (N): the mean of `tau_max - tau_min` over the cables.
+    pub tension_range: f64,
+    /// The platform's radius of gyration about each axis of its frame, `rho_a =
+    /// sqrt(I_aa / m)` with `I` the inertia about the reference point (m); the length that
+    /// turns an angle into a displacement of the platform's mass.
+    pub gyration_radius: [f64; 3],
+}
+
+impl RobotScales {
+    /// HRPCable's scales, from its data (`docs/hrpcable.md`): `m` = 23.0305 kg; `L` =
+    /// 3.0206 - 0.2429 = 2.7777 m, the height between the highest drawing point (a_5) and
+    /// the lowest (a_2), the smallest extent of the anchor box (x 8.2964 m, y 3.5843 m);
+    /// `R` = 400 - 100 = 300 N; `rho` = sqrt(4 / 23.0305) = 0.4168 m about every axis
+    /// (inertia diag(4, 4, 4) kg m^2, centre of mass at the reference point). Written as
+    /// these numbers, not read from the preset, so that a change of the preset shows in
+    /// the test `robot_scales_of_hrpcable_are_the_documented_numbers`.
+    pub const HRPCABLE: RobotScales = RobotScales {
+        mass: 23.0305,
+        length: 3.0206 - 0.2429,
+        tension_range: 400.0 - 100.0,
+        gyration_radius: [HRPCABLE_GYRATION_RADIUS; 3],
+    };
+
+    /// The scales of `robot` (see the fields). The tension range is that of the limits
+    /// `robot` carries. An axis without inertia (a point-mass model) takes the platform's
+    /// size instead, the largest distance of an attachment point from the reference
+    /// point; a platform without size either takes `L` times HRPCable's ratio `rho / L`,
+    /// so that every scale is positive and finite for any valid robot.
+    pub fn of<const N: usize, const M: usize>(robot: &Robot<N, M>) -> Self {
+        let model = robot.model();
+        let mass = model.platform.mass;
+        let length = anchor_box_smallest_extent(robot);
+        let tension_range =
+            (0..M).map(|i| robot.tension_max()[i] - robot.tension_min()[i]).sum::<f64>() / M as f64;
+        let com = model.platform.com;
+        // The inertia about the reference point (parallel axes), the one the pose's
+        // rotation turns about.
+        let inertia = model.platform.inertia
+            + (nalgebra::Matrix3::identity() * com.norm_squared() - com * com.transpose()) * mass;
+        let size = robot.attachments().iter().map(|b| b.norm()).fold(0.0, f64::max);
+        let fallback = if size > 0.0 && size.is_finite() {
+            size
+        } else {
+            length * (HRPCABLE_GYRATION_RADIUS / RobotScales::HRPCABLE.length)
+        };
+        let gyration_radius = core::array::from_fn(|a| {
+            let rho = ComplexField::sqrt(inertia[(a, a)] / mass);
+            if rho.is_finite() && rho > 0.0 { rho } else { fallback }
+        });
+        RobotScales { mass, length, tension_range, gyration_radius }
+    }
+}
+
+/// HRPCable's radius of gyration, `sqrt(4 kg m^2 / 23.0305 kg)` (m).
+const HRPCABLE_GYRATION_RADIUS: f64 = 0.416_752_594_571_355_4;
+
+/// The smallest non-zero extent of the box of `robot`'s cable anchors (m): the frame's
+/// length scale. Flat directions (a planar robot's z) are left out; infinite only for a
+/// robot whose anchors all coincide.
+pub fn anchor_box_smallest_extent<const N: usize, const M: usize>(robot: &Robot<N, M>) -> f64 {
+    let mut lo = nalgebra::Vector3::repeat(f64::INFINITY);
+    let mut hi = nalgebra::Vector3::repeat(f64::NEG_INFINITY);
+    for a in robot.anchors().iter() {
+        lo = lo.inf(a);
+        hi = hi.sup(a);
+    }
+    (hi - lo).iter().copied().filter(|e| *e > 1e-9).fold(f64::INFINITY, f64::min)
+}
+
 /// Settings of [`crate::Mpc`]. Start from [`MpcSettings::paper`] (6-DOF robots) or
 /// [`MpcSettings::new`], change fields with the builder methods, and let
 /// [`crate::Mpc::new`] validate them.
@@ -239,6 +326,59 @@ impl<const N: usize, const M: usize> MpcSettings<N, M> {
             internal_force_weight: DEFAULT_INTERNAL_FORCE_WEIGHT,
             offset_free: None,
         }
+    }
+
+    /// The paper's settings scaled to `robot` (`docs/mpc.md`, weights for any robot): the
+    /// paper's weights, tuned on HRPCable, normalised by the robot's [scales](RobotScales)
+    /// so that the cost is the same function of dimensionless errors on every robot.
+    ///
+    /// With `L` the frame's length scale, `R` the tension range, `m` the mass, `rho_a` the
+    /// radius of gyration about axis `a`, `V = sqrt(L R / m)` the speed a full-range
+    /// tension gives the mass over `L`, and `_H` HRPCable's values ([`RobotScales::HRPCABLE`]):
+    ///
+    /// ```text
+    /// position  k_x = paper_x (L_H / L)^2          twist, translation  k_v = paper_v (V_H / V)^2
+    /// angle     k_a = paper_a (L_H / L)^2 (rho_a / rho_a,H)^2
+    /// angular   k_w = paper_w (V_H / V)^2 (rho_a / rho_a,H)^2
+    /// K_U, k_du, k_N = paper (R_H / R)^2
+    /// ```
+    ///
+    /// A pose error of one length scale (an angle turning the mass by one length scale)
+    /// and a tension change of one tension range then weigh against each other as on
+    /// HRPCable. The rows are those of the robot's motion pattern (a planar robot keeps
+    /// `x`, `y` and the rotation about `z`). Everything else is [`MpcSettings::new`]'s.
+    /// On HRPCable every ratio is exactly 1 and the weights are the paper's (test
+    /// `for_robot_gives_the_paper_weights_on_hrpcable`). The dynamics horizon scales with
+    /// `sqrt(L m / R)` under this rule ([`MpcSettings::dynamics_horizon_time`]).
+    pub fn for_robot(robot: &Robot<N, M>) -> Self {
+        let scales = RobotScales::of(robot);
+        let hrpcable = RobotScales::HRPCABLE;
+        let rows = robot.motion_pattern().spatial_indices();
+        // Ratios, each exactly 1 on HRPCable, so that its weights stay the paper's to the bit.
+        let length = hrpcable.length / scales.length;
+        let range = hrpcable.tension_range / scales.tension_range;
+        // (V_H / V)^2 = (L_H / L) (R_H / R) (m / m_H).
+        let speed = length * range * (scales.mass / hrpcable.mass);
+        let rotation = |spatial: usize| -> f64 {
+            if spatial < 3 {
+                1.0
+            } else {
+                let ratio =
+                    scales.gyration_radius[spatial - 3] / hrpcable.gyration_radius[spatial - 3];
+                ratio * ratio
+            }
+        };
+        let pose = SVector::<f64, N>::from_fn(|r, _| {
+            PAPER_POSE_WEIGHTS[rows[r]] * (length * length) * rotation(rows[r])
+        });
+        let twist = SVector::<f64, N>::from_fn(|r, _| {
+            PAPER_TWIST_WEIGHTS[rows[r]] * speed * rotation(rows[r])
+        });
+        let tension = range * range;
+        Self::new(pose, twist)
+            .tension_weight(PAPER_TENSION_WEIGHT * tension)
+            .tension_step_weight(PAPER_TENSION_STEP_WEIGHT * tension)
+            .internal_force_weight(DEFAULT_INTERNAL_FORCE_WEIGHT * tension)
     }
 
     /// Sets `k_N`, the weight of the internal-force regularisation.

@@ -10,3 +10,4 @@ mod condensing;
 mod horizon;
 mod regularisation;
 mod safety;
+mod scaling;
