@@ -90,6 +90,17 @@ impl Default for RunnerSettings {
 }
 
 impl RunnerSettings {
+    /// The defaults for `robot`: the tension loop's gains from its winch, cables and frame
+    /// ([`TensionLoopSettings::for_robot`]), the supervisor's thresholds from its limits
+    /// (the [`SupervisorSettings`] defaults, derived by the runner), the rest [`Default`]'s.
+    /// HRPCable gets exactly [`RunnerSettings::default`].
+    pub fn for_robot<const N: usize, const M: usize>(robot: &Robot<N, M>) -> Self {
+        RunnerSettings {
+            tension_loop: TensionLoopSettings::for_robot(robot),
+            ..RunnerSettings::default()
+        }
+    }
+
     /// Sets the tension loop (its rate is the tick rate).
     pub fn tension_loop(mut self, tension_loop: TensionLoopSettings) -> Self {
         self.tension_loop = tension_loop;
@@ -290,19 +301,24 @@ fn estimate_trusted(reason: &TripReason) -> bool {
 }
 
 /// The default following-error limit: a fifth of the smallest extent of the box of the
-/// cable anchors (the frame), at least a millimetre.
+/// cable anchors (the frame, [`anchor_box_smallest_extent`]), at least a millimetre.
 pub fn default_following_error_limit<const N: usize, const M: usize>(robot: &Robot<N, M>) -> f64 {
-    let anchors = robot.anchors();
+    let smallest = anchor_box_smallest_extent(robot);
+    if smallest.is_finite() { (0.2 * smallest).max(1e-3) } else { f64::INFINITY }
+}
+
+/// The smallest non-zero extent of the box of `robot`'s cable anchors (m), the frame's
+/// length scale: the following-error limit and the tension loop's reference cable length
+/// ([`TensionLoopSettings::for_robot`]) scale with it. A planar robot's frame is flat; its
+/// smallest extent is in the plane. Infinite for anchors that all coincide.
+pub fn anchor_box_smallest_extent<const N: usize, const M: usize>(robot: &Robot<N, M>) -> f64 {
     let mut lo = nalgebra::Vector3::repeat(f64::INFINITY);
     let mut hi = nalgebra::Vector3::repeat(f64::NEG_INFINITY);
-    for a in anchors.iter() {
+    for a in robot.anchors().iter() {
         lo = lo.inf(a);
         hi = hi.sup(a);
     }
-    let extent = hi - lo;
-    // A planar robot's frame is flat: its smallest extent is in the plane.
-    let smallest = extent.iter().copied().filter(|e| *e > 1e-9).fold(f64::INFINITY, f64::min);
-    if smallest.is_finite() { (0.2 * smallest).max(1e-3) } else { f64::INFINITY }
+    (hi - lo).iter().copied().filter(|e| *e > 1e-9).fold(f64::INFINITY, f64::min)
 }
 
 /// Wake-up latency, period jitter and overruns of real-time mode.

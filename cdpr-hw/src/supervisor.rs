@@ -12,8 +12,8 @@
 //!    samples ([`TripReason::TensionSensorStuck`]; real load pins always show some noise);
 //! 6. a slack cable: a measured tension under [`SupervisorSettings::slack_threshold`]
 //!    ([`TripReason::SlackCable`]);
-//! 7. a measured tension outside `[tau_min - margin, tau_max + margin]`
-//!    ([`TripReason::TensionOutOfRange`]);
+//! 7. a measured tension outside `[tau_min - margin, tau_max + margin]`, the margin
+//!    [`SupervisorSettings::tension_margin`] ([`TripReason::TensionOutOfRange`]);
 //! 8. the FK not converging, or its length residual above
 //!    [`SupervisorSettings::fk_residual_limit`] ([`TripReason::FkNotConverged`]), or a
 //!    non-finite estimate;
@@ -40,7 +40,30 @@
 //! `[tau_min / 2, 1.25 tau_max]` during a controlled stop escalates to a drive disable, the
 //! last resort (the drives' brakes). Stopping the winches at once, the former safe state,
 //! hands the platform's kinetic energy to the stiff cables: 1.5 kN on a 400 N robot.
-
+//!
+//! # Tension thresholds from the limits and the noise
+//!
+//! By default (`None`) the margin and the slack threshold are set per cable from its
+//! limits `[tau_min, tau_max]`, its range `R = tau_max - tau_min` and the load pins' noise
+//! `sigma` ([`SupervisorSettings::tension_noise`]):
+//!
+//! ```text
+//! margin = R / 10 + 10 sigma                    (default_tension_margin)
+//! slack  = min(tau_min, R / 10) - 10 sigma      (default_slack_threshold)
+//! ```
+//!
+//! `R / 10` ([`TENSION_RANGE_FRACTION`]) is the room a measured tension needs beyond a
+//! limit the commands sit on: the tension loop overshoots a step by some 13 % of the step
+//! (`docs/tension-loop.md`), and the commands move by fractions of the range. `10 sigma`
+//! ([`NOISE_MULTIPLE`]) keeps a healthy pin from false alarms: 8 pins at 1 kHz read
+//! 2.5e11 samples a year, and a Gaussian reading beyond 7 sigma has probability 1.3e-12,
+//! so 10 sigma leaves room for heavier tails. The slack threshold sits below `tau_min`
+//! by at least the noise allowance, so a robot whose tensions start within their limits
+//! never starts in alarm; with a large `tau_min` it is a tenth of the range above zero,
+//! minus the noise (a cable that carries next to nothing). A robot with `tau_min = 0`
+//! (its limits allow a slack cable) gets `-10 sigma`: only a reading below zero by more
+//! than the noise, which no taut or slack cable gives, calls a cable slack; the
+//! out-of-range check catches the rest. HRPCable ([100, 400] N, 1 N): 40 N and 20 N.
 use nalgebra::SVector;
 
 use crate::error::{HwError, Result, non_negative, positive};
@@ -51,10 +74,16 @@ use crate::hardware::{DriveFeedback, TensionReading};
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct SupervisorSettings {
-    /// Allowed excursion of measured tensions beyond the limits (N).
-    pub tension_margin: f64,
-    /// A measured tension below this means a slack cable (N).
-    pub slack_threshold: f64,
+    /// Allowed excursion of measured tensions beyond the limits (N); `None`: per cable,
+    /// [`default_tension_margin`] of its range and [`SupervisorSettings::tension_noise`]
+    /// (module docs).
+    pub tension_margin: Option<f64>,
+    /// A measured tension below this means a slack cable (N); `None`: per cable,
+    /// [`default_slack_threshold`] of its limits and the noise (module docs).
+    pub slack_threshold: Option<f64>,
+    /// Standard deviation of the load pins' noise (N), which the default margin and slack
+    /// threshold allow for.
+    pub tension_noise: f64,
     /// Largest acceptable FK length residual (m).
     pub fk_residual_limit: f64,
     /// Trip after this many consecutive missed deadlines.
@@ -77,13 +106,15 @@ pub struct SupervisorSettings {
 }
 
 impl Default for SupervisorSettings {
-    /// 40 N margin, 20 N slack threshold, 1 mm FK residual, 3 missed deadlines, 3
-    /// controller errors, 50 identical samples, 0.05 rad encoder jump, 1e-6 N command
-    /// tolerance, clamp without tripping.
+    /// Margin and slack threshold from each cable's limits and a load-pin noise of 1 N
+    /// (HRPCable's pins; 40 N and 20 N with its [100, 400] N), 1 mm FK residual, 3 missed
+    /// deadlines, 3 controller errors, 50 identical samples, 0.05 rad encoder jump, 1e-6 N
+    /// command tolerance, clamp without tripping.
     fn default() -> Self {
         SupervisorSettings {
-            tension_margin: 40.0,
-            slack_threshold: 20.0,
+            tension_margin: None,
+            slack_threshold: None,
+            tension_noise: 1.0,
             fk_residual_limit: 1e-3,
             max_consecutive_missed_deadlines: 3,
             max_consecutive_controller_errors: 3,
@@ -97,14 +128,21 @@ impl Default for SupervisorSettings {
 }
 
 impl SupervisorSettings {
-    /// Sets the allowed excursion of measured tensions beyond the limits (N).
+    /// Sets the allowed excursion of measured tensions beyond the limits (N), the same
+    /// for every cable.
     pub fn tension_margin(mut self, margin: f64) -> Self {
-        self.tension_margin = margin;
+        self.tension_margin = Some(margin);
         self
     }
-    /// Sets the tension under which a cable counts as slack (N).
+    /// Sets the tension under which a cable counts as slack (N), the same for every cable.
     pub fn slack_threshold(mut self, threshold: f64) -> Self {
-        self.slack_threshold = threshold;
+        self.slack_threshold = Some(threshold);
+        self
+    }
+    /// Sets the standard deviation of the load pins' noise (N) the default thresholds
+    /// allow for.
+    pub fn tension_noise(mut self, sigma: f64) -> Self {
+        self.tension_noise = sigma;
         self
     }
     /// Sets the largest acceptable FK length residual (m).
@@ -147,6 +185,26 @@ impl SupervisorSettings {
         self.following_error_limit = limit;
         self
     }
+}
+
+/// The fraction of a cable's tension range in its default margin and slack threshold
+/// (module docs).
+pub const TENSION_RANGE_FRACTION: f64 = 0.1;
+
+/// How many standard deviations of the load pins' noise the default margin and slack
+/// threshold allow for (module docs).
+pub const NOISE_MULTIPLE: f64 = 10.0;
+
+/// The default margin of a cable with limits `[tension_min, tension_max]` and load pins of
+/// noise `noise` (N): `R / 10 + 10 sigma` with `R = tension_max - tension_min` (module docs).
+pub fn default_tension_margin(tension_min: f64, tension_max: f64, noise: f64) -> f64 {
+    TENSION_RANGE_FRACTION * (tension_max - tension_min) + NOISE_MULTIPLE * noise
+}
+
+/// The default slack threshold of a cable (N): `min(tau_min, R / 10) - 10 sigma`, below
+/// `tau_min` by at least the noise allowance (module docs). Negative for `tau_min = 0`.
+pub fn default_slack_threshold(tension_min: f64, tension_max: f64, noise: f64) -> f64 {
+    tension_min.min(TENSION_RANGE_FRACTION * (tension_max - tension_min)) - NOISE_MULTIPLE * noise
 }
 
 /// Which signal was not finite.
@@ -294,6 +352,8 @@ pub struct Supervisor<const M: usize> {
     settings: SupervisorSettings,
     tension_min: SVector<f64, M>,
     tension_max: SVector<f64, M>,
+    margin: SVector<f64, M>,
+    slack: SVector<f64, M>,
     trip: Option<Trip>,
     escalation: Option<Trip>,
     last_feedback: Option<(SVector<f64, M>, SVector<f64, M>)>,
@@ -307,14 +367,27 @@ pub struct Supervisor<const M: usize> {
 }
 
 impl<const M: usize> Supervisor<M> {
-    /// A supervisor for the tension limits `[tension_min, tension_max]`.
+    /// A supervisor for the tension limits `[tension_min, tension_max]`; a margin or slack
+    /// threshold left `None` is derived per cable from them (module docs).
     pub fn new(
         settings: SupervisorSettings,
         tension_min: SVector<f64, M>,
         tension_max: SVector<f64, M>,
     ) -> Result<Self> {
-        non_negative("supervisor.tension_margin", settings.tension_margin)?;
-        non_negative("supervisor.slack_threshold", settings.slack_threshold)?;
+        if let Some(margin) = settings.tension_margin {
+            non_negative("supervisor.tension_margin", margin)?;
+        }
+        // A negative threshold is allowed: the default one of a cable with tau_min = 0.
+        if let Some(threshold) = settings.slack_threshold
+            && !threshold.is_finite()
+        {
+            return Err(HwError::InvalidSetting {
+                field: "supervisor.slack_threshold",
+                value: threshold,
+                reason: "must be finite",
+            });
+        }
+        non_negative("supervisor.tension_noise", settings.tension_noise)?;
         positive("supervisor.fk_residual_limit", settings.fk_residual_limit)?;
         positive("supervisor.encoder_jump_tolerance", settings.encoder_jump_tolerance)?;
         non_negative("supervisor.command_tolerance", settings.command_tolerance)?;
@@ -337,10 +410,23 @@ impl<const M: usize> Supervisor<M> {
                 });
             }
         }
+        let noise = settings.tension_noise;
+        let margin = SVector::from_fn(|i, _| {
+            settings
+                .tension_margin
+                .unwrap_or_else(|| default_tension_margin(tension_min[i], tension_max[i], noise))
+        });
+        let slack = SVector::from_fn(|i, _| {
+            settings
+                .slack_threshold
+                .unwrap_or_else(|| default_slack_threshold(tension_min[i], tension_max[i], noise))
+        });
         Ok(Supervisor {
             settings,
             tension_min,
             tension_max,
+            margin,
+            slack,
             trip: None,
             escalation: None,
             last_feedback: None,
@@ -357,6 +443,16 @@ impl<const M: usize> Supervisor<M> {
     /// The thresholds.
     pub fn settings(&self) -> &SupervisorSettings {
         &self.settings
+    }
+
+    /// The margin in force per cable (N): measured tensions may leave the limits by this.
+    pub fn tension_margins(&self) -> &SVector<f64, M> {
+        &self.margin
+    }
+
+    /// The slack threshold in force per cable (N).
+    pub fn slack_thresholds(&self) -> &SVector<f64, M> {
+        &self.slack
     }
 
     /// The trip, if tripped.
@@ -476,13 +572,13 @@ impl<const M: usize> Supervisor<M> {
         }
         for i in 0..M {
             let t = tensions.tensions[i];
-            if t < self.settings.slack_threshold {
+            if t < self.slack[i] {
                 return self.trip_now(time, TripReason::SlackCable { cable: i, tension: t });
             }
         }
         for i in 0..M {
             let t = tensions.tensions[i];
-            let m = self.settings.tension_margin;
+            let m = self.margin[i];
             if t < self.tension_min[i] - m || t > self.tension_max[i] + m {
                 return self.trip_now(time, TripReason::TensionOutOfRange { cable: i, tension: t });
             }
@@ -717,6 +813,80 @@ mod tests {
             assert!(!case(&mut s));
             assert_eq!(s.trip().unwrap().reason.name(), name);
         }
+    }
+
+    #[test]
+    fn default_thresholds_are_hrpcables_and_scale_with_the_limits_and_the_noise() {
+        // HRPCable, [100, 400] N, 1 N noise: the former absolute 40 N and 20 N.
+        let s = sup();
+        assert_eq!(s.tension_margins(), &SVector::from([40.0, 40.0]));
+        assert_eq!(s.slack_thresholds(), &SVector::from([20.0, 20.0]));
+        let make = |settings: SupervisorSettings, lo: [f64; 2], hi: [f64; 2]| {
+            Supervisor::new(settings, SVector::from(lo), SVector::from(hi)).unwrap()
+        };
+        // Per cable: cable 2 has twice the range; with 2 N noise the allowance doubles.
+        let s =
+            make(SupervisorSettings::default().tension_noise(2.0), [100.0, 100.0], [400.0, 700.0]);
+        assert_eq!(s.tension_margins(), &SVector::from([30.0 + 20.0, 60.0 + 20.0]));
+        assert_eq!(s.slack_thresholds(), &SVector::from([30.0 - 20.0, 60.0 - 20.0]));
+        // A small tau_min bounds the slack threshold: tau_min - 10 sigma.
+        let s = make(SupervisorSettings::default(), [5.0, 5.0], [60.0, 60.0]);
+        assert_eq!(s.slack_thresholds(), &SVector::from([-5.0, -5.0]));
+        // CASPR's IPAnema_1, [0, 720] N: 82 N margin, slack only 10 sigma below zero.
+        let s = make(SupervisorSettings::default(), [0.0, 0.0], [720.0, 720.0]);
+        assert_eq!(s.tension_margins()[0], 82.0);
+        assert_eq!(s.slack_thresholds()[0], -10.0);
+        // Explicit values win, for every cable.
+        let s = make(
+            SupervisorSettings::default().tension_margin(5.0).slack_threshold(-1.0),
+            [0.0, 0.0],
+            [720.0, 100.0],
+        );
+        assert_eq!(s.tension_margins(), &SVector::from([5.0, 5.0]));
+        assert_eq!(s.slack_thresholds(), &SVector::from([-1.0, -1.0]));
+        for bad in [
+            SupervisorSettings::default().tension_noise(-1.0),
+            SupervisorSettings::default().slack_threshold(f64::NAN),
+            SupervisorSettings::default().tension_margin(-1.0),
+        ] {
+            assert!(Supervisor::<2>::new(bad, SVector::repeat(0.0), SVector::repeat(1.0)).is_err());
+        }
+    }
+
+    #[test]
+    fn a_small_robot_starting_near_tau_min_is_not_in_alarm() {
+        // A KNTU-planar-like robot: [0.001, 60] N, tensions at start within 1 N of tau_min
+        // with 1 N of noise; the former 20 N slack threshold tripped it at t = 0.
+        let mut s = Supervisor::new(
+            SupervisorSettings::default(),
+            SVector::from([0.001, 0.001]),
+            SVector::from([60.0, 60.0]),
+        )
+        .unwrap();
+        for (k, t) in [[0.5, 2.0], [-2.5, 1.0], [3.0, 0.001], [58.0, 61.5]].into_iter().enumerate()
+        {
+            assert!(
+                s.check_feedback(0.0, &fb([0.0, 0.0], [0.0, 0.0]), &reading(t, k as u64 + 1), 1e-3),
+                "{t:?}: {:?}",
+                s.trip()
+            );
+        }
+        // A reading far below zero is a slack (or broken) cable; far above the range, out.
+        let mut s2 = s.clone();
+        assert!(!s.check_feedback(
+            0.0,
+            &fb([0.0, 0.0], [0.0, 0.0]),
+            &reading([-10.5, 5.0], 9),
+            1e-3
+        ));
+        assert_eq!(s.trip().unwrap().reason.name(), "slack_cable");
+        assert!(!s2.check_feedback(
+            0.0,
+            &fb([0.0, 0.0], [0.0, 0.0]),
+            &reading([5.0, 76.5], 9),
+            1e-3
+        ));
+        assert_eq!(s2.trip().unwrap().reason.name(), "tension_out_of_range");
     }
 
     #[test]

@@ -51,8 +51,10 @@
 //! The gains are per motor, equal for all cables: a cable's loop gain scales with
 //! `1 / l0`, so the shortest cable of a workspace sets the upper bound on P.
 
-use cdpr_model::Winch;
+use cdpr_model::{Robot, Winch};
 use nalgebra::{SMatrix, SVector};
+
+use crate::runner::anchor_box_smallest_extent;
 
 use crate::error::{Result, non_negative, positive};
 
@@ -96,7 +98,80 @@ impl Default for TensionLoopSettings {
     }
 }
 
+/// HRPCable's data the tension-loop rule [`TensionLoopSettings::for_robot`] is normalised
+/// by (`docs/hrpcable.md`, winch and cable; written as numbers, not read from the preset).
+pub mod hrpcable {
+    /// The tuned proportional gain ((rad/s)/N, module docs).
+    pub const PROPORTIONAL: f64 = 0.08;
+    /// The tuned integral gain ((rad/s)/(N s)): `I / P = 37.5 rad/s`.
+    pub const INTEGRAL: f64 = 3.0;
+    /// The loop rate the gains were tuned at (Hz).
+    pub const RATE: f64 = 1000.0;
+    /// Gear ratio `N_g`.
+    pub const GEAR_RATIO: f64 = 25.0;
+    /// Drum radius `r_d` (m).
+    pub const DRUM_RADIUS: f64 = 0.075;
+    /// Axial stiffness `EA` (N): 1.1e11 Pa x pi (3 mm)^2, the nominal area of a 6 mm rope,
+    /// as the preset writes it.
+    pub const AXIAL_STIFFNESS: f64 = 3_110_176.727_053_895_6;
+    /// The reference cable length (m): the smallest extent of the anchor box, the height
+    /// between the highest drawing point (a_5, 3.0206 m) and the lowest (a_2, 0.2429 m).
+    pub const REFERENCE_LENGTH: f64 = 3.0206 - 0.2429;
+}
+
 impl TensionLoopSettings {
+    /// The loop gain `P (EA / l_ref) (r_d / N_g)` (rad/s) the default gains give one
+    /// cable of length `l_ref` (m) on `winch` with axial stiffness `axial_stiffness` (N).
+    pub fn loop_gain(&self, winch: &Winch, axial_stiffness: f64, l_ref: f64) -> f64 {
+        self.proportional * (axial_stiffness / l_ref) * (winch.drum_radius / winch.gear_ratio)
+    }
+
+    /// The gains for `robot` at the default rate of 1 kHz:
+    /// [`TensionLoopSettings::for_robot_at_rate`].
+    pub fn for_robot<const N: usize, const M: usize>(robot: &Robot<N, M>) -> Self {
+        Self::for_robot_at_rate(robot, hrpcable::RATE)
+    }
+
+    /// The gains for `robot` at the loop rate `rate` (Hz) (`docs/tension-loop.md`, gains
+    /// for any robot): the proportional gain that gives one cable of the reference length
+    /// `l_ref` the loop gain HRPCable's tuned gains give it,
+    ///
+    /// ```text
+    /// P = P_H (l_ref / l_ref,H) (N_g / N_g,H) (EA_H / EA) (r_d,H / r_d) min(1, rate / rate_H)
+    /// I = I_H P / P_H                       (the PI zero I / P = 37.5 rad/s scales with P)
+    /// ```
+    ///
+    /// `l_ref` is the smallest non-zero extent of the box of the cable anchors
+    /// ([`anchor_box_smallest_extent`]): a cable's loop gain grows as `1 / l0`, and the
+    /// shortest cables of a workspace scale with the frame (HRPCable: `l_ref` = 2.78 m,
+    /// loop gain 269 rad/s; the pick-and-place path's shortest cable, 2.58 m, has 290
+    /// rad/s). `_H` are [HRPCable's values](hrpcable), so HRPCable gets `P = 0.08`,
+    /// `I = 3` exactly. The crossover is kept below the rate the gains were tuned at,
+    /// scaled down with a slower loop: the loop acts one period late, and the phase that
+    /// delay costs at the crossover, `omega_c / rate`, is kept; a faster loop keeps
+    /// HRPCable's crossover, which the drives' velocity lag (not the period) then bounds.
+    /// The other fields are [`Default`]'s, with `rate`.
+    pub fn for_robot_at_rate<const N: usize, const M: usize>(
+        robot: &Robot<N, M>,
+        rate: f64,
+    ) -> Self {
+        let model = robot.model();
+        let winch = &model.winch;
+        let l_ref = anchor_box_smallest_extent(robot);
+        // Ratios, each exactly 1 on HRPCable at 1 kHz.
+        let scale = (l_ref / hrpcable::REFERENCE_LENGTH)
+            * (winch.gear_ratio / hrpcable::GEAR_RATIO)
+            * (hrpcable::AXIAL_STIFFNESS / model.cable_properties.axial_stiffness)
+            * (hrpcable::DRUM_RADIUS / winch.drum_radius)
+            * (rate / hrpcable::RATE).min(1.0);
+        TensionLoopSettings {
+            proportional: hrpcable::PROPORTIONAL * scale,
+            integral: hrpcable::INTEGRAL * scale,
+            rate,
+            ..TensionLoopSettings::default()
+        }
+    }
+
     /// Sets the proportional gain P ((rad/s)/N).
     pub fn proportional(mut self, gain: f64) -> Self {
         self.proportional = gain;
@@ -293,6 +368,67 @@ mod tests {
                 l.update(&SVector::from([bad]), &SVector::from([0.0]), &w, &SVector::from([bad]));
             assert!(u[0].is_finite() && u[0].abs() <= 600.0);
         }
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
+    }
+
+    fn hrpcable() -> Robot<6, 8> {
+        Robot::new(cdpr_model::presets::hrpcable()).unwrap()
+    }
+
+    #[test]
+    fn for_robot_gives_the_tuned_gains_on_hrpcable() {
+        let s = TensionLoopSettings::for_robot(&hrpcable());
+        assert!(close(s.proportional, 0.08) && close(s.integral, 3.0), "{s:?}");
+        // Exactly: every ratio of the rule is 1 on HRPCable.
+        assert_eq!(s, TensionLoopSettings::default());
+        // The documented loop gains: 269 rad/s at l_ref = 2.7777 m, 290 rad/s at the
+        // pick-and-place path's 2.58 m, from P (EA / l) (r_d / N_g) typed in.
+        let ea = 1.1e11 * core::f64::consts::PI * 0.003 * 0.003;
+        let at = |l: f64| 0.08 * ea / l * 0.075 / 25.0;
+        assert!((at(2.7777) - 268.8).abs() < 0.1 && (at(2.58) - 289.4).abs() < 0.1);
+        let model = cdpr_model::presets::hrpcable();
+        let gain = s.loop_gain(&model.winch, model.cable_properties.axial_stiffness, 2.7777);
+        assert!((gain - at(2.7777)).abs() < 1e-9, "{gain}");
+    }
+
+    #[test]
+    fn gains_scale_with_frame_winch_cable_and_rate() {
+        let base = TensionLoopSettings::for_robot(&hrpcable());
+        let scaled = |f: &dyn Fn(&mut cdpr_model::RobotModel)| {
+            let mut m = cdpr_model::presets::hrpcable();
+            m.platform.shape = None;
+            f(&mut m);
+            TensionLoopSettings::for_robot(&Robot::<6, 8>::new(m).unwrap())
+        };
+        // Twice the frame: cables twice as long, half as stiff, twice the gain.
+        let s = scaled(&|m| m.cables.iter_mut().for_each(|c| c.anchor *= 2.0));
+        assert!(close(s.proportional, 2.0 * base.proportional));
+        assert!(close(s.integral, 2.0 * base.integral));
+        // Twice the gear ratio: a newton of error asks for half the cable speed per motor
+        // rad/s, so twice the gain; twice the drum radius or EA: half.
+        let s = scaled(&|m| m.winch.gear_ratio *= 2.0);
+        assert!(close(s.proportional, 0.16));
+        let s = scaled(&|m| m.winch.drum_radius *= 2.0);
+        assert!(close(s.proportional, 0.04));
+        let s = scaled(&|m| m.cable_properties.axial_stiffness *= 2.0);
+        assert!(close(s.proportional, 0.04) && close(s.integral, 1.5));
+        // A 500 Hz loop halves the crossover; a 2 kHz loop keeps it.
+        let slow = TensionLoopSettings::for_robot_at_rate(&hrpcable(), 500.0);
+        assert!(close(slow.proportional, 0.04) && slow.rate == 500.0);
+        let fast = TensionLoopSettings::for_robot_at_rate(&hrpcable(), 2000.0);
+        assert!(close(fast.proportional, 0.08) && fast.rate == 2000.0);
+        // The loop gain at the reference length stays HRPCable's on every robot.
+        let planar = Robot::<3, 4>::new(cdpr_model::presets::planar4()).unwrap();
+        let p = TensionLoopSettings::for_robot(&planar);
+        let m = planar.model();
+        let l_ref = 2.1; // the KNTU frame's y extent, 2 x 1.05 m
+        let model = cdpr_model::presets::hrpcable();
+        let reference =
+            base.loop_gain(&model.winch, model.cable_properties.axial_stiffness, 2.7777);
+        assert!(close(p.loop_gain(&m.winch, m.cable_properties.axial_stiffness, l_ref), reference));
     }
 
     #[test]
