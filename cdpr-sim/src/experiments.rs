@@ -13,7 +13,8 @@ use nalgebra::{Matrix3, SVector, Vector3};
 use serde::Serialize;
 use std::path::PathBuf;
 
-use cdpr_hw::RunSummary;
+use cdpr_hw::supervisor::{default_slack_threshold, default_tension_margin};
+use cdpr_hw::{RunSummary, RunnerSettings, SupervisorSettings};
 
 use crate::error::{Result, SimError};
 use crate::plant::{Payload, PlantEvent, PlantSettings};
@@ -224,22 +225,21 @@ pub fn build_path<const N: usize>(
     builder.build().map_err(ScenarioError::Path)
 }
 
-/// MPC settings for any robot: the paper's weights, projected on the pattern's rows, with
+/// MPC settings for any robot: the paper's weights scaled to `robot`
+/// ([`MpcSettings::for_robot`]: by its mass, inertia, tension range and frame, the paper's
+/// on HRPCable), on the rows of its motion pattern, with the scenario's tension limits,
 /// the regularisation and offset-free option of `kind`, and (except for the paper's cost)
 /// the prediction horizon `robot`'s dynamics ask for at the scenario's start.
+///
+/// `robot` carries its rated limits, the model's: they set the tension scale, and a
+/// scenario that narrows them (HRPCable's reduced limits) does not re-weight the cost.
 pub fn mpc_settings<const N: usize, const M: usize>(
     robot: &Robot<N, M>,
     kind: ControllerKind,
-    pattern: MotionPattern,
     options: &ExperimentSettings,
     scenario: &Scenario,
 ) -> MpcSettings<N, M> {
-    let paper = MpcSettings::<6, M>::paper();
-    let (pose6, twist6) = paper.state_weights.step(0).expect("the paper's weights are repeated");
-    let rows = pattern.spatial_indices();
-    let pose = SVector::<f64, N>::from_fn(|r, _| pose6[rows[r]]);
-    let twist = SVector::<f64, N>::from_fn(|r, _| twist6[rows[r]]);
-    let mut s = MpcSettings::<N, M>::new(pose, twist)
+    let mut s = MpcSettings::<N, M>::for_robot(robot)
         .uniform_tension_limits(scenario.tension_min, scenario.tension_max);
     if let Some(dt) = options.dt {
         s = s.sampling_time(dt);
@@ -279,6 +279,8 @@ pub fn run_fixed<const N: usize, const M: usize>(
     options: &ExperimentSettings,
 ) -> Result<(RunReport, RunSummary<N, M>)> {
     scenario.check()?;
+    // The model's own limits: the scales of the default weights and thresholds.
+    let rated = Robot::<N, M>::new(model.clone())?;
     let mut model = model.clone();
     model.set_tension_limits(scenario.tension_min, scenario.tension_max);
     let robot = Robot::<N, M>::new(model.clone())?;
@@ -296,8 +298,11 @@ pub fn run_fixed<const N: usize, const M: usize>(
         }));
     }
     plant.faults = scenario.plant_faults(M)?;
+    let noise = plant.load_pins.noise_std;
+    let runner = runner_settings(&rated, &robot, noise);
     let mut sim = SimulationSettings::new(plant, scenario.run_duration(options.quick))
-        .nominal_model(model.clone());
+        .nominal_model(model.clone())
+        .runner(runner);
     if let Some(dir) = &options.out_dir {
         std::fs::create_dir_all(dir)
             .map_err(|source| SimError::OutputDir { path: dir.clone(), source })?;
@@ -306,12 +311,12 @@ pub fn run_fixed<const N: usize, const M: usize>(
 
     let summary = match controller {
         ControllerKind::Mpc | ControllerKind::MpcPaper | ControllerKind::MpcOffsetFree => {
-            let settings = mpc_settings::<N, M>(&robot, controller, pattern, options, scenario);
+            let settings = mpc_settings::<N, M>(&rated, controller, options, scenario);
             let mut mpc = Mpc::new(robot, settings)?;
             simulate(&sim, &path, &mut mpc)?
         }
         ControllerKind::Baseline => {
-            let mut baseline = baseline_controller::<N, M>(robot, options)?;
+            let mut baseline = baseline_controller::<N, M>(robot, &start, options)?;
             simulate(&sim, &path, &mut baseline)?
         }
     };
@@ -403,14 +408,45 @@ pub fn true_tension_extremes_from<const N: usize, const M: usize>(
 }
 
 /// The computed-torque baseline with the improved closed-form tension distribution and
-/// clamping, at the MPC's sampling time.
+/// clamping, at the MPC's sampling time, with the bandwidth the sampling time and
+/// `robot`'s fastest cable mode at `start` allow ([`ComputedTorqueSettings::for_robot`];
+/// HRPCable at 10 ms: 10 rad/s).
 pub fn baseline_controller<const N: usize, const M: usize>(
     robot: Robot<N, M>,
+    start: &SVector<f64, N>,
     options: &ExperimentSettings,
 ) -> Result<ComputedTorque<N, M>> {
-    let mut settings = ComputedTorqueSettings::<N, M>::default();
-    if let Some(dt) = options.dt {
-        settings = settings.sampling_time(dt);
-    }
+    let dt = options.dt.unwrap_or(cdpr_mpc::settings::DEFAULT_SAMPLING_TIME);
+    let settings = ComputedTorqueSettings::<N, M>::for_robot(&robot, start, dt);
     Ok(ComputedTorque::new(robot, settings)?)
+}
+
+/// The runner's settings of a run: the tension loop's gains for the robot
+/// ([`RunnerSettings::for_robot`]) and the supervisor's thresholds for the load pins'
+/// noise `noise` (N). The thresholds are those of the model's rated limits (`rated`):
+/// when the scenario narrows them (`robot`'s limits), the margin stays that of the rated
+/// range (the cable's and the pin's, not the experiment's band; the smallest over the
+/// cables) and the slack threshold that of the narrowed `tau_min` with the rated range
+/// (the lowest over the cables, so that no cable starts in alarm). HRPCable, nominal and
+/// reduced: 40 N and 20 N.
+pub fn runner_settings<const N: usize, const M: usize>(
+    rated: &Robot<N, M>,
+    robot: &Robot<N, M>,
+    noise: f64,
+) -> RunnerSettings {
+    let mut supervisor = SupervisorSettings::default().tension_noise(noise);
+    let narrowed =
+        rated.tension_min() != robot.tension_min() || rated.tension_max() != robot.tension_max();
+    if narrowed {
+        let (lo, hi, op_lo) = (rated.tension_min(), rated.tension_max(), robot.tension_min());
+        let margin = (0..M)
+            .map(|i| default_tension_margin(lo[i], hi[i], noise))
+            .fold(f64::INFINITY, f64::min);
+        // min(tau_min, R / 10) - 10 sigma with the narrowed tau_min and the rated range.
+        let slack = (0..M)
+            .map(|i| default_slack_threshold(op_lo[i], op_lo[i] + (hi[i] - lo[i]), noise))
+            .fold(f64::INFINITY, f64::min);
+        supervisor = supervisor.tension_margin(margin).slack_threshold(slack);
+    }
+    RunnerSettings::for_robot(rated).supervisor(supervisor)
 }

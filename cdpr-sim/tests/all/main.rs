@@ -5,6 +5,7 @@
 mod alloc;
 mod closed_loop;
 mod common;
+mod defaults;
 mod experiments;
 mod faults;
 mod limits_proptest;
