@@ -5,6 +5,7 @@
 mod alloc;
 mod closed_loop;
 mod common;
+mod defaults;
 mod demo;
 mod experiments;
 mod faults;
