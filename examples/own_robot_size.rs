@@ -85,6 +85,7 @@ pub fn cube16() -> RobotModel {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }
 

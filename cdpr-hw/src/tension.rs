@@ -229,7 +229,7 @@ mod tests {
     use nalgebra::SVector;
 
     fn winch() -> Winch {
-        Winch { drum_radius: 0.075, gear_ratio: 25.0, motor_speed_limit: 600.0 }
+        Winch { drum_radius: 0.075, gear_ratio: 25.0, motor_speed_limit: 600.0, ..Winch::default() }
     }
 
     #[test]

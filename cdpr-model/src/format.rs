@@ -61,7 +61,9 @@ pub struct CableEntry {
     /// Pulley radius (m), with `pulley_frame`.
     #[serde(default)]
     pub pulley_radius: Option<f64>,
-    /// Pulley frame `R_Ai` as rows, with `pulley_radius`.
+    /// Pulley frame `R_Ai` as rows, with `pulley_radius`. A matrix written with few digits
+    /// (orthonormal to 1e-5) is replaced by the nearest rotation, and the model's
+    /// [`import_notes`](RobotModel::import_notes) say so.
     #[serde(default)]
     pub pulley_frame: Option<[[f64; 3]; 3]>,
 }
@@ -76,6 +78,15 @@ pub struct WinchEntry {
     pub gear_ratio: f64,
     /// Motor speed limit (rad/s).
     pub motor_speed_limit: f64,
+    /// Motor acceleration limit (rad/s^2);
+    /// [`Winch::DEFAULT_MOTOR_ACCELERATION_LIMIT`] when absent (and the model's
+    /// [`defaulted`](RobotModel::defaulted) says so).
+    #[serde(default)]
+    pub motor_acceleration_limit: Option<f64>,
+    /// Rotor inertia of the motor (kg m^2); [`Winch::DEFAULT_MOTOR_INERTIA`] when absent
+    /// (and the model's [`defaulted`](RobotModel::defaulted) says so).
+    #[serde(default)]
+    pub motor_inertia: Option<f64>,
 }
 
 /// The cable material of a [`ModelFile`].
@@ -158,6 +169,8 @@ impl From<&RobotModel> for ModelFile {
                 drum_radius: m.winch.drum_radius,
                 gear_ratio: m.winch.gear_ratio,
                 motor_speed_limit: m.winch.motor_speed_limit,
+                motor_acceleration_limit: Some(m.winch.motor_acceleration_limit),
+                motor_inertia: Some(m.winch.motor_inertia),
             }),
             cable_properties: Some(CablePropertiesEntry {
                 axial_stiffness: m.cable_properties.axial_stiffness,
@@ -212,11 +225,29 @@ impl ModelFile {
         if self.cable_properties.is_none() {
             defaulted.extend(DefaultedField::CABLE_PROPERTIES);
         }
-        let winch = self.winch.map_or_else(Winch::default, |w| Winch {
-            drum_radius: w.drum_radius,
-            gear_ratio: w.gear_ratio,
-            motor_speed_limit: w.motor_speed_limit,
-        });
+        let winch = match self.winch {
+            None => Winch::default(),
+            Some(w) => {
+                // The motor's acceleration and inertia came later than the other winch
+                // fields: files without them keep reading, with the defaults recorded.
+                let default = Winch::default();
+                if w.motor_acceleration_limit.is_none() {
+                    defaulted.push(DefaultedField::MotorAccelerationLimit);
+                }
+                if w.motor_inertia.is_none() {
+                    defaulted.push(DefaultedField::MotorInertia);
+                }
+                Winch {
+                    drum_radius: w.drum_radius,
+                    gear_ratio: w.gear_ratio,
+                    motor_speed_limit: w.motor_speed_limit,
+                    motor_acceleration_limit: w
+                        .motor_acceleration_limit
+                        .unwrap_or(default.motor_acceleration_limit),
+                    motor_inertia: w.motor_inertia.unwrap_or(default.motor_inertia),
+                }
+            }
+        };
         let cable_properties =
             self.cable_properties.map_or_else(CableProperties::default, |c| CableProperties {
                 axial_stiffness: c.axial_stiffness,
@@ -224,7 +255,7 @@ impl ModelFile {
                 mass_per_metre: c.mass_per_metre,
                 diameter: c.diameter,
             });
-        let model = RobotModel {
+        let mut model = RobotModel {
             name: self.name,
             motion_pattern: self.motion_pattern,
             cables,
@@ -239,8 +270,11 @@ impl ModelFile {
             gravity: self
                 .gravity
                 .map_or(Vector3::new(0.0, 0.0, -crate::model::STANDARD_GRAVITY), Vector3::from),
-            defaulted,
+            defaulted: Vec::new(),
+            import_notes: Vec::new(),
         };
+        model.mark_defaulted(defaulted);
+        model.orthonormalize_rotations()?;
         model.validate()?;
         Ok(model)
     }

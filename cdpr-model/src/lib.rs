@@ -58,7 +58,7 @@
 //! * `serde`: `Serialize`/`Deserialize` and the native file schema ([`format`]); works
 //!   without `std`.
 //! * `formats` (default; implies `std` and `serde`): the model files ([`io`]: native
-//!   TOML/JSON, URDF, WireX, CASPR; toml, serde_json, roxmltree, urdf-rs) and the
+//!   TOML/JSON, URDF, WireX, CASPR, OCDPR JSON; toml, serde_json, roxmltree, urdf-rs) and the
 //!   [`presets`], which are TOML files compiled into the crate.
 //!
 //! With `default-features = false` the geometry and dynamics build for `no_std` targets
@@ -92,7 +92,8 @@ pub mod presets;
 pub use dispatch::{FixedSizeVisitor, FixedSizes, StandardSizes, Visit};
 pub use error::{ErrorKind, ModelError, Result, SingularityError};
 pub use model::{
-    Cable, CableProperties, DefaultedField, Platform, Pulley, RobotModel, STANDARD_GRAVITY, Winch,
+    Cable, CableProperties, DefaultedField, ImportNote, Platform, Pulley, RobotModel,
+    STANDARD_GRAVITY, Winch,
 };
 pub use pattern::MotionPattern;
 pub use robot::{

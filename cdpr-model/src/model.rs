@@ -10,7 +10,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{ErrorKind, ModelError, Result};
 use crate::pattern::MotionPattern;
-use crate::pose::check_rotation;
+use crate::pose::{check_rotation, repair_rotation};
 use crate::shape::{Shape, ShapeProblem};
 
 /// Standard gravity of the base frame (z up), m/s^2.
@@ -54,6 +54,9 @@ impl Cable {
 
 /// The winch shared by all cables. Motor angle q is positive when the drum winds cable in:
 /// `l = l_ref - (r_d / N_g) (q - q_ref)`.
+///
+/// Every motor quantity is on the motor side of the gearbox. No model file format read
+/// here gives a motor torque limit (WireX has `max_power`, usually 0), so there is none.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Winch {
     /// Drum radius `r_d` (m).
@@ -62,6 +65,10 @@ pub struct Winch {
     pub gear_ratio: f64,
     /// Motor speed limit (rad/s at the motor).
     pub motor_speed_limit: f64,
+    /// Motor acceleration limit (rad/s^2 at the motor).
+    pub motor_acceleration_limit: f64,
+    /// Rotor inertia of the motor (kg m^2, about the motor shaft).
+    pub motor_inertia: f64,
 }
 
 impl Winch {
@@ -71,13 +78,25 @@ impl Winch {
     }
 }
 
+impl Winch {
+    /// The default motor acceleration limit (rad/s^2): the simulator's drive model has
+    /// always used it (an AM8061-class motor with the drum's inertia).
+    pub const DEFAULT_MOTOR_ACCELERATION_LIMIT: f64 = 2e4;
+    /// The default rotor inertia (kg m^2): the motor of WireX's `HRPCables.wcrfx`
+    /// winch entry (`<motor inertia="0.001527">`).
+    pub const DEFAULT_MOTOR_INERTIA: f64 = 0.001527;
+}
+
 impl Default for Winch {
-    /// HRPCable's winch ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md#winch-and-cable)): `N_g = 25`, `r_d = 0.075 m`, 6000 rpm.
+    /// HRPCable's winch ([docs](https://github.com/cdpr-rs/cdpr/blob/main/docs/hrpcable.md#winch-and-cable)): `N_g = 25`, `r_d = 0.075 m`, 6000 rpm,
+    /// [`Winch::DEFAULT_MOTOR_ACCELERATION_LIMIT`], [`Winch::DEFAULT_MOTOR_INERTIA`].
     fn default() -> Self {
         Winch {
             drum_radius: 0.075,
             gear_ratio: 25.0,
             motor_speed_limit: 6000.0 * core::f64::consts::TAU / 60.0,
+            motor_acceleration_limit: Winch::DEFAULT_MOTOR_ACCELERATION_LIMIT,
+            motor_inertia: Winch::DEFAULT_MOTOR_INERTIA,
         }
     }
 }
@@ -111,6 +130,24 @@ impl Default for CableProperties {
     }
 }
 
+impl CableProperties {
+    /// The axial stiffness of a rope of `diameter` (m) of the default rope's material:
+    /// the default `EA` times the ratio of the areas. The importers use it for a file that
+    /// gives a rope's diameter but not its modulus.
+    pub fn default_axial_stiffness(diameter: f64) -> f64 {
+        let d = CableProperties::default();
+        d.axial_stiffness * (diameter / d.diameter) * (diameter / d.diameter)
+    }
+
+    /// The damping of a rope of `axial_stiffness` (N) with the default damping ratio
+    /// (`damping / EA` of the default rope, 2e-3 s). The importers use it for a file
+    /// that gives a stiffness but no damping.
+    pub fn default_damping(axial_stiffness: f64) -> f64 {
+        let d = CableProperties::default();
+        d.damping / d.axial_stiffness * axial_stiffness
+    }
+}
+
 /// The moving platform's inertia, in the platform frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Platform {
@@ -137,6 +174,10 @@ pub enum DefaultedField {
     GearRatio,
     /// [`Winch::motor_speed_limit`].
     MotorSpeedLimit,
+    /// [`Winch::motor_acceleration_limit`].
+    MotorAccelerationLimit,
+    /// [`Winch::motor_inertia`].
+    MotorInertia,
     /// [`CableProperties::axial_stiffness`] (or the modulus it is computed from).
     AxialStiffness,
     /// [`CableProperties::damping`] (or the damping ratio it is computed from).
@@ -151,8 +192,13 @@ pub enum DefaultedField {
 
 impl DefaultedField {
     /// The winch's fields, all defaulted when a file has no winch.
-    pub const WINCH: [DefaultedField; 3] =
-        [DefaultedField::DrumRadius, DefaultedField::GearRatio, DefaultedField::MotorSpeedLimit];
+    pub const WINCH: [DefaultedField; 5] = [
+        DefaultedField::DrumRadius,
+        DefaultedField::GearRatio,
+        DefaultedField::MotorSpeedLimit,
+        DefaultedField::MotorAccelerationLimit,
+        DefaultedField::MotorInertia,
+    ];
 
     /// The cable material's fields, all defaulted when a file has none.
     pub const CABLE_PROPERTIES: [DefaultedField; 4] = [
@@ -169,6 +215,8 @@ impl DefaultedField {
             DefaultedField::DrumRadius => "winch.drum_radius",
             DefaultedField::GearRatio => "winch.gear_ratio",
             DefaultedField::MotorSpeedLimit => "winch.motor_speed_limit",
+            DefaultedField::MotorAccelerationLimit => "winch.motor_acceleration_limit",
+            DefaultedField::MotorInertia => "winch.motor_inertia",
             DefaultedField::AxialStiffness => "cable_properties.axial_stiffness",
             DefaultedField::Damping => "cable_properties.damping",
             DefaultedField::MassPerMetre => "cable_properties.mass_per_metre",
@@ -185,6 +233,8 @@ impl DefaultedField {
             DefaultedField::DrumRadius => w.drum_radius,
             DefaultedField::GearRatio => w.gear_ratio,
             DefaultedField::MotorSpeedLimit => w.motor_speed_limit,
+            DefaultedField::MotorAccelerationLimit => w.motor_acceleration_limit,
+            DefaultedField::MotorInertia => w.motor_inertia,
             DefaultedField::AxialStiffness => c.axial_stiffness,
             DefaultedField::Damping => c.damping,
             DefaultedField::MassPerMetre => c.mass_per_metre,
@@ -200,11 +250,43 @@ impl core::fmt::Display for DefaultedField {
     }
 }
 
+/// A change an importer made to a number of the file so that the model is valid, recorded
+/// in [`RobotModel::import_notes`] so that tools can say so (`cdpr model show`).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ImportNote {
+    /// A rotation matrix written with few digits was within
+    /// [`ROTATION_REPAIR_TOLERANCE`](crate::pose::ROTATION_REPAIR_TOLERANCE) of a rotation
+    /// and was replaced by the nearest rotation
+    /// ([`nearest_rotation`](crate::pose::nearest_rotation)).
+    Reorthonormalized {
+        /// The field, in the native format's names (`pulley_frame`).
+        field: String,
+        /// The 0-based index of the cable, for a per-cable matrix.
+        cable: Option<usize>,
+        /// The matrix's [`rotation_error`](crate::pose::rotation_error) as read.
+        error: f64,
+    },
+}
+
+impl core::fmt::Display for ImportNote {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ImportNote::Reorthonormalized { field, cable, error } => {
+                if let Some(i) = cable {
+                    write!(f, "cable {} ", i + 1)?;
+                }
+                write!(f, "{field} re-orthonormalised (orthonormality error {error:.1e})")
+            }
+        }
+    }
+}
+
 /// A complete robot definition. Validate it with [`RobotModel::validate`] (every
 /// constructor of [`Robot`](crate::Robot) does).
 ///
 /// `==` compares the robot, not where its numbers came from: [`RobotModel::defaulted`]
-/// is left out, so that a model and its native copy (which writes every number
+/// and [`RobotModel::import_notes`] are left out, so that a model and its native copy (which writes every number
 /// explicitly) are equal.
 #[derive(Debug, Clone)]
 pub struct RobotModel {
@@ -227,6 +309,11 @@ pub struct RobotModel {
     /// code and for files that give everything. Not written to files (the native writer
     /// writes every number), not validated, not compared by `==`.
     pub defaulted: Vec<DefaultedField>,
+    /// What the importer changed in the file's numbers to make the model valid (rotations
+    /// rounded in the file, re-orthonormalised: [`RobotModel::orthonormalize_rotations`]);
+    /// empty for models built in code. Not written to files (the native writer writes the
+    /// corrected numbers), not validated, not compared by `==`.
+    pub import_notes: Vec<ImportNote>,
 }
 
 impl PartialEq for RobotModel {
@@ -241,6 +328,7 @@ impl PartialEq for RobotModel {
             platform,
             gravity,
             defaulted: _,
+            import_notes: _,
         } = self;
         *name == other.name
             && *motion_pattern == other.motion_pattern
@@ -283,6 +371,37 @@ impl RobotModel {
         self.defaulted.extend(fields);
         self.defaulted.sort_unstable();
         self.defaulted.dedup();
+    }
+
+    /// Replaces each pulley frame that a file wrote with few digits (a
+    /// [`rotation_error`](crate::pose::rotation_error) above
+    /// [`ROTATION_TOLERANCE`](crate::pose::ROTATION_TOLERANCE) but within
+    /// [`ROTATION_REPAIR_TOLERANCE`](crate::pose::ROTATION_REPAIR_TOLERANCE)) by the nearest
+    /// rotation, and records each in [`RobotModel::import_notes`]. The importers call it
+    /// before [`RobotModel::validate`]; frames that are rotations to
+    /// `ROTATION_TOLERANCE` are left bit for bit.
+    ///
+    /// # Errors
+    /// [`ErrorKind::InvalidRotation`] naming the cable and `pulley_frame`, with the measured
+    /// error as the value, for a frame beyond `ROTATION_REPAIR_TOLERANCE`;
+    /// [`ErrorKind::NonFinite`] for a frame with a NaN or infinity. The frames before it
+    /// are repaired then.
+    pub fn orthonormalize_rotations(&mut self) -> Result<()> {
+        for (i, c) in self.cables.iter_mut().enumerate() {
+            if let Some(p) = &mut c.pulley {
+                let field = "pulley_frame";
+                if let Some(error) =
+                    repair_rotation(&mut p.frame, field).map_err(|e| e.with_cable(i))?
+                {
+                    self.import_notes.push(ImportNote::Reorthonormalized {
+                        field: field.into(),
+                        cable: Some(i),
+                        error,
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Checks everything the math relies on. The error names the cable, field and value.
@@ -339,6 +458,8 @@ impl RobotModel {
             (w.drum_radius, "winch.drum_radius"),
             (w.gear_ratio, "winch.gear_ratio"),
             (w.motor_speed_limit, "winch.motor_speed_limit"),
+            (w.motor_acceleration_limit, "winch.motor_acceleration_limit"),
+            (w.motor_inertia, "winch.motor_inertia"),
         ] {
             finite(v, f)?;
             if v <= 0.0 {

@@ -46,12 +46,14 @@ impl MotionPattern {
         }
     }
 
-    /// Parse `3T3R` (also `3R3T`, WireX's spelling), `3T` or `2T1R` (also `1R2T`).
+    /// Parse `3T3R` (also `3R3T`, WireX's spelling, and `THREE_R_THREE_T`, OCDPR's), `3T`
+    /// (also `THREE_T`) or `2T1R` (also `1R2T` and `ONE_R_TWO_T`). The 2-DOF `2T`
+    /// (`TWO_T`) and other patterns are not supported: `None`.
     pub fn from_name(name: &str) -> Option<Self> {
         match name.trim() {
-            "3T3R" | "3R3T" => Some(MotionPattern::Spatial),
-            "3T" | "3T0R" | "0R3T" => Some(MotionPattern::Translational),
-            "2T1R" | "1R2T" => Some(MotionPattern::Planar),
+            "3T3R" | "3R3T" | "THREE_R_THREE_T" => Some(MotionPattern::Spatial),
+            "3T" | "3T0R" | "0R3T" | "THREE_T" => Some(MotionPattern::Translational),
+            "2T1R" | "1R2T" | "ONE_R_TWO_T" => Some(MotionPattern::Planar),
             _ => None,
         }
     }

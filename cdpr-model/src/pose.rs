@@ -118,20 +118,87 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     Rotation3::from_matrix_unchecked(*r).scaled_axis()
 }
 
-/// Checks that `r` is a rotation matrix to 1e-9; `field` names it in the error.
+/// How far `r` is from a rotation: the larger of the largest entry of `|R^T R - I|` and
+/// `|det R - 1|` (0 for an exact rotation, about 1e-16 for a computed one).
+pub fn rotation_error(r: &Matrix3<f64>) -> f64 {
+    let orth = (r.transpose() * r - Matrix3::identity()).abs().max();
+    orth.max((r.determinant() - 1.0).abs())
+}
+
+/// The rotation nearest to `r` in the Frobenius norm: `U V^T` of the singular value
+/// decomposition `r = U S V^T`, with the column of `U` of the smallest singular value
+/// negated when `det(U V^T) = -1` (so that a reflection is never returned).
+///
+/// For an `r` within `e` of a rotation ([`rotation_error`]), the result is within about
+/// `e` of `r`, entry by entry.
+pub fn nearest_rotation(r: &Matrix3<f64>) -> Matrix3<f64> {
+    let svd = r.svd(true, true);
+    let (Some(mut u), Some(v_t)) = (svd.u, svd.v_t) else {
+        // Not reached: both factors were asked for.
+        return *r;
+    };
+    if (u * v_t).determinant() < 0.0 {
+        // nalgebra sorts the singular values in decreasing order: the last is the smallest.
+        let smallest = (0..3)
+            .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
+            .unwrap_or(2);
+        u.column_mut(smallest).neg_mut();
+    }
+    u * v_t
+}
+
+/// The largest [`rotation_error`] that a rotation read from a file may have to be
+/// accepted: files often write their matrices to 6 or 7 digits, which leaves errors of
+/// about 1e-6. Such a matrix is replaced by its [`nearest_rotation`], and the model
+/// records it ([`ImportNote`](crate::ImportNote)).
+pub const ROTATION_REPAIR_TOLERANCE: f64 = 1e-5;
+
+/// The largest [`rotation_error`] that [`RobotModel::validate`](crate::RobotModel::validate)
+/// accepts: a few thousand roundings of a computed rotation.
+pub const ROTATION_TOLERANCE: f64 = 1e-9;
+
+/// Checks that `r` is a rotation matrix to [`ROTATION_TOLERANCE`]; `field` names it in the
+/// error, which gives the measured error.
 pub(crate) fn check_rotation(r: &Matrix3<f64>, field: &str) -> Result<()> {
     if r.iter().any(|v| !v.is_finite()) {
         return Err(ModelError::new(ErrorKind::NonFinite).with_field(field));
     }
-    let orth = (r.transpose() * r - Matrix3::identity()).abs().max();
-    let det = r.determinant();
-    if orth > 1e-9 || (det - 1.0).abs() > 1e-9 {
+    let error = rotation_error(r);
+    if error > ROTATION_TOLERANCE {
         return Err(ModelError::new(ErrorKind::InvalidRotation)
             .with_field(field)
-            .with_value(det)
-            .with_detail("expected an orthonormal matrix with determinant 1"));
+            .with_value(error)
+            .with_detail(alloc::format!(
+                "expected an orthonormal matrix with determinant 1: max(|R^T R - I|, \
+                 |det R - 1|) = {error:e}, more than {ROTATION_TOLERANCE:e}"
+            )));
     }
     Ok(())
+}
+
+/// Makes `r`, read from a file, a rotation: within [`ROTATION_TOLERANCE`] it is left as it
+/// is (`Ok(None)`); within [`ROTATION_REPAIR_TOLERANCE`] it is replaced by its
+/// [`nearest_rotation`] and its error is returned; beyond, the error names `field` and
+/// gives the measured error.
+pub(crate) fn repair_rotation(r: &mut Matrix3<f64>, field: &str) -> Result<Option<f64>> {
+    if r.iter().any(|v| !v.is_finite()) {
+        return Err(ModelError::new(ErrorKind::NonFinite).with_field(field));
+    }
+    let error = rotation_error(r);
+    if error <= ROTATION_TOLERANCE {
+        return Ok(None);
+    }
+    if error > ROTATION_REPAIR_TOLERANCE {
+        return Err(ModelError::new(ErrorKind::InvalidRotation)
+            .with_field(field)
+            .with_value(error)
+            .with_detail(alloc::format!(
+                "not a rotation: max(|R^T R - I|, |det R - 1|) = {error:e}, more than the \
+                 {ROTATION_REPAIR_TOLERANCE:e} of a matrix rounded to 6 digits"
+            )));
+    }
+    *r = nearest_rotation(r);
+    Ok(Some(error))
 }
 
 /// Wraps an angle to `(-pi, pi]`.

@@ -529,6 +529,7 @@ fn small_platform_robot() -> cdpr_model::RobotModel {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }
 

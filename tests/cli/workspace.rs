@@ -182,6 +182,7 @@ fn planar_model() -> RobotModel {
         },
         gravity: Vector3::new(0.0, -9.81, 0.0),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }
 

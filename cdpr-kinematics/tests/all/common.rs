@@ -114,6 +114,7 @@ pub fn suspended8() -> RobotModel {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }
 
@@ -143,6 +144,7 @@ pub fn planar4_in_code() -> RobotModel {
         // In the plane, so that the planar gravity wrench is not zero.
         gravity: Vector3::new(0.0, -9.81, 0.0),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }
 
@@ -187,6 +189,7 @@ pub fn octahedron6() -> RobotModel {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }
 
@@ -213,5 +216,6 @@ pub fn tripod3() -> RobotModel {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }

@@ -24,6 +24,7 @@ pub fn model(
         },
         gravity,
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }
 

@@ -29,10 +29,24 @@
 //!
 //! Planar robots keep all points in one plane `z = c`; z is dropped (an error otherwise).
 //! CASPR's planar files give `Ixx = Iyy = 0`, which is legal here: a planar platform only
-//! uses `Izz`. The winch and cable material are not part of CASPR models, so the
-//! defaults ([`Winch::default`](crate::Winch), [`CableProperties::default`](crate::CableProperties))
-//! apply, and the model's [`defaulted`](RobotModel::defaulted) lists their fields. Unknown elements and attributes are ignored; a missing number is an
-//! [`ErrorKind::Parse`] error with the file, element and line.
+//! uses `Izz`.
+//!
+//! Actuation data: the winch is not part of CASPR models, so [`Winch::default`] applies.
+//! Of the cable material, CASPR's cable `<properties>` may give:
+//!
+//! | model field | CASPR source |
+//! |---|---|
+//! | axial stiffness `EA` (N) | `<K>` of a `cable_linear_spring` (CASPR's stiffness is `K / length`, so `K` is `EA`) |
+//! | rope diameter (m) | `<diameter>` of any cable element (0, CASPR's "not given", is ignored) |
+//!
+//! The model has one cable material for all cables: the cables that give a value must
+//! agree (else an [`ErrorKind::Unsupported`] error names the first cable that differs);
+//! cables that give none (`cable_ideal`) take it too. What no cable gives keeps
+//! [`CableProperties::default`] (the damping always does; a given diameter with the
+//! default modulus scales the default stiffness as WireX's does), and the model's
+//! [`defaulted`](RobotModel::defaulted) lists every defaulted field. Unknown elements and
+//! attributes are ignored; a missing number is an [`ErrorKind::Parse`] error with the
+//! file, element and line.
 
 use std::format;
 use std::path::{Path, PathBuf};
@@ -131,7 +145,7 @@ pub fn parse_with_cable_set(
     let bdoc = parse_document(bodies, bodies_source)?;
     let body = read_body(&bdoc, bodies_source)?;
     let cdoc = parse_document(cables, cables_source)?;
-    let mut cable_list = read_cables(&cdoc, cables_source, cable_set, &body.com)?;
+    let (mut cable_list, material) = read_cables(&cdoc, cables_source, cable_set, &body.com)?;
 
     let mut com = body.com;
     if body.pattern.is_planar() {
@@ -147,17 +161,20 @@ pub fn parse_with_cable_set(
         }
         com.z = 0.0;
     }
+    let mut defaulted: Vec<DefaultedField> = DefaultedField::WINCH.into();
+    let cable_properties = material.properties(&mut defaulted);
     let mut model = RobotModel {
         name: body.name,
         motion_pattern: body.pattern,
         cables: cable_list,
         winch: Winch::default(),
-        cable_properties: CableProperties::default(),
+        cable_properties,
         platform: Platform { mass: body.mass, com, inertia: body.inertia, shape: None },
         gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     };
-    model.mark_defaulted(DefaultedField::WINCH.into_iter().chain(DefaultedField::CABLE_PROPERTIES));
+    model.mark_defaulted(defaulted);
     model.validate().map_err(|e| e.with_file(format!("{bodies_source}, {cables_source}")))?;
     Ok(model)
 }
@@ -250,12 +267,73 @@ fn read_body(doc: &Document<'_>, source: &str) -> Result<Body> {
     Ok(Body { name, pattern, mass, com, inertia })
 }
 
+/// The cable material that a cable set gives: each value with the first cable giving it.
+#[derive(Default)]
+struct Material {
+    axial_stiffness: Option<(usize, f64)>,
+    diameter: Option<(usize, f64)>,
+}
+
+impl Material {
+    /// Records cable `i`'s value of `field`; a value differing from an earlier cable's is
+    /// an error (the model has one material for all cables).
+    fn give(
+        slot: &mut Option<(usize, f64)>,
+        i: usize,
+        value: f64,
+        field: &str,
+        node: Node<'_, '_>,
+        source: &str,
+    ) -> Result<()> {
+        match *slot {
+            None => *slot = Some((i, value)),
+            Some((_, v)) if v == value => {}
+            Some((first, v)) => {
+                return Err(ModelError::new(ErrorKind::Unsupported)
+                    .with_file(source)
+                    .with_line(line_of(node))
+                    .with_cable(i)
+                    .with_field(field)
+                    .with_value(value)
+                    .with_detail(format!(
+                        "cable {} gives {v}: one cable material is shared by all cables",
+                        first + 1
+                    )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The material, the defaults where no cable gave a value (pushed to `defaulted`).
+    fn properties(&self, defaulted: &mut Vec<DefaultedField>) -> CableProperties {
+        let default = CableProperties::default();
+        let mut p = default;
+        match self.diameter {
+            Some((_, d)) => p.diameter = d,
+            None => defaulted.push(DefaultedField::CableDiameter),
+        }
+        match self.axial_stiffness {
+            Some((_, ea)) => p.axial_stiffness = ea,
+            None => {
+                p.axial_stiffness = CableProperties::default_axial_stiffness(p.diameter);
+                defaulted.push(DefaultedField::AxialStiffness);
+            }
+        }
+        // Recomputed only for another rope, so that no data leaves the default exact.
+        if p.axial_stiffness != default.axial_stiffness {
+            p.damping = CableProperties::default_damping(p.axial_stiffness);
+        }
+        defaulted.extend([DefaultedField::Damping, DefaultedField::MassPerMetre]);
+        p
+    }
+}
+
 fn read_cables(
     doc: &Document<'_>,
     source: &str,
     wanted: Option<&str>,
     com: &Vector3<f64>,
-) -> Result<Vec<Cable>> {
+) -> Result<(Vec<Cable>, Material)> {
     let root = doc.root_element();
     if !root.has_tag_name("cables") {
         return Err(error_at(
@@ -281,6 +359,7 @@ fn read_cables(
             .ok_or_else(|| error_at(root, source, "no <cable_set>").with_field("cable_set"))?,
     };
     let mut out = Vec::new();
+    let mut material = Material::default();
     for el in elements(set).filter(|n| n.tag_name().name().starts_with("cable_")) {
         let i = out.len();
         let at_cable = |e: ModelError| e.with_cable(i);
@@ -305,6 +384,23 @@ fn read_cables(
         let tension_max =
             text_f64(required_child(props, "force_max", source).map_err(at_cable)?, source)
                 .map_err(at_cable)?;
+        if let Some(k) = child(props, "K") {
+            let ea = text_f64(k, source).map_err(at_cable)?;
+            Material::give(&mut material.axial_stiffness, i, ea, "properties.K", k, source)?;
+        }
+        if let Some(d) = child(props, "diameter") {
+            let diameter = text_f64(d, source).map_err(at_cable)?;
+            if diameter != 0.0 {
+                Material::give(
+                    &mut material.diameter,
+                    i,
+                    diameter,
+                    "properties.diameter",
+                    d,
+                    source,
+                )?;
+            }
+        }
         let attachments = required_child(el, "attachments", source).map_err(at_cable)?;
         let (mut anchor, mut attachment) = (None, None);
         for a in elements(attachments).filter(|n| n.has_tag_name("attachment")) {
@@ -344,5 +440,5 @@ fn read_cables(
         };
         out.push(Cable { anchor, attachment, pulley: None, tension_min, tension_max });
     }
-    Ok(out)
+    Ok((out, material))
 }

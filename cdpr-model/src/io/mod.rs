@@ -1,7 +1,8 @@
 //! Model files: the native TOML/JSON format, URDF, WireX `.wcrfx` and CASPR XML.
 //!
-//! [`load`] picks the reader from the path: `.toml` and `.json` are native, `.urdf` is
-//! URDF, `.wcrfx` is WireX, a directory or a `bodies.xml,cables.xml` pair is CASPR.
+//! [`load`] picks the reader from the path: `.toml` and `.json` are native (a `.json`
+//! with an `actuator` array is an OCDPR file), `.urdf` is URDF, `.wcrfx` is WireX, a
+//! directory or a `bodies.xml,cables.xml` pair is CASPR.
 //! [`load_spec`] also accepts the name of a preset.
 //!
 //! | format | read | write | module |
@@ -10,10 +11,14 @@
 //! | WireX `.wcrfx` | [`wirex::load`] | | [`wirex`] |
 //! | CASPR bodies + cables XML | [`caspr::load_pair`], [`caspr::load_dir`] | | [`caspr`] |
 //! | URDF, by naming convention | [`urdf::load`] | | [`urdf`] |
+//! | OCDPR JSON (GRAB lab, Bologna) | [`ocdpr::load`], [`ocdpr::parse`] | | [`ocdpr`] |
 //!
 //! The importers are tolerant of what real files contain (unknown elements and
 //! attributes, whitespace, missing optional parts) and strict about what the model needs:
 //! a missing coordinate is an [`ErrorKind::Parse`] error with the file, element and line.
+//! Rotation matrices written with few digits (orthonormal to 1e-5) are replaced by the
+//! nearest rotation and recorded ([`RobotModel::orthonormalize_rotations`],
+//! [`RobotModel::import_notes`]); beyond that they are refused with the measured error.
 //! Every loaded model is validated ([`RobotModel::validate`]). The native writer is
 //! lossless: reading back what it wrote gives an equal [`RobotModel`].
 
@@ -26,9 +31,15 @@ use crate::model::{Cable, RobotModel};
 use crate::pattern::MotionPattern;
 
 pub mod caspr;
+pub mod ocdpr;
 pub mod urdf;
 pub mod wirex;
 mod xml;
+
+/// The maximum tension (N) of the importers whose file gives none (a WireX file without
+/// `f_max` and `max_cable_load`, an OCDPR file): listed in the model's
+/// [`defaulted`](RobotModel::defaulted) as `cables.tension_max`.
+pub const DEFAULT_TENSION_MAX: f64 = 1000.0;
 
 /// Reads a native TOML model.
 pub fn from_toml_str(text: &str) -> Result<RobotModel> {
@@ -89,7 +100,15 @@ pub fn load(path: &Path) -> Result<RobotModel> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("toml") => from_toml_str(&read_text(path)?).map_err(|e| with_file(e, path)),
-        Some("json") => from_json_str(&read_text(path)?).map_err(|e| with_file(e, path)),
+        Some("json") => {
+            let text = read_text(path)?;
+            if ocdpr::is_ocdpr(&text) {
+                let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("OCDPR robot");
+                ocdpr::parse(&text, &path.display().to_string(), stem)
+            } else {
+                from_json_str(&text).map_err(|e| with_file(e, path))
+            }
+        }
         Some("wcrfx") => wirex::load(path),
         Some("urdf") => urdf::load(path, None),
         Some("xml") => Err(ModelError::new(ErrorKind::Unsupported)

@@ -28,8 +28,13 @@
 //! - **Shape**: a single `<collision>` box of the platform link, unrotated, becomes the
 //!   platform's box shape.
 //!
-//! The winch and the cable material are not in URDF; the defaults apply, and the model's
-//! [`defaulted`](RobotModel::defaulted) lists their fields. A minimal file:
+//! The winch and the cable material are not in URDF (it has no element for a drum, a
+//! gearbox, a motor's limits or inertia, or a rope, and `urdf-rs` drops unknown
+//! elements, so no extension element is read either): [`Winch::default`] (HRPCable's
+//! winch, with [`Winch::DEFAULT_MOTOR_ACCELERATION_LIMIT`] and
+//! [`Winch::DEFAULT_MOTOR_INERTIA`]) and [`CableProperties::default`] (a 6 mm steel rope)
+//! apply, and the model's [`defaulted`](RobotModel::defaulted) lists all their fields.
+//! Give the robot's own values in a native copy (`cdpr model convert`). A minimal file:
 //!
 //! ```xml
 //! <robot name="two_cables">
@@ -341,6 +346,7 @@ pub fn parse(text: &str, source: &str, settings: &UrdfSettings) -> Result<RobotM
         platform: Platform { mass: inertial.mass.value, com, inertia, shape },
         gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     };
     model.mark_defaulted(DefaultedField::WINCH.into_iter().chain(DefaultedField::CABLE_PROPERTIES));
     if pattern.is_planar() {

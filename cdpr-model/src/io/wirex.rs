@@ -8,7 +8,7 @@
 //! |---|---|
 //! | `motion_pattern` | `robot@motionpattern` (`3R3T`, `3T`, `1R2T`); see *planar files* below |
 //! | anchor `a_i` | `chain/base@x,y,z` |
-//! | pulley frame `R_Ai` | `chain/base@a11..a33` (`aij` = row i, column j); identity when absent |
+//! | pulley frame `R_Ai` | `chain/base@a11..a33` (`aij` = row i, column j); identity when absent; re-orthonormalised when written with few digits ([`RobotModel::orthonormalize_rotations`]) |
 //! | pulley radius | `chain/base@radius`; no pulley when absent or 0 |
 //! | attachment `b_i` | `chain/platform@x,y,z` (its `a11..a33` orientation is not used) |
 //! | platform mass | `robot/platform@mass` |
@@ -18,6 +18,8 @@
 //! | `tension_min` | the largest of `cable@minimum_load` and `robot/application@min_cable_load` |
 //! | drum radius, gear ratio | `winch/drum@r_drum`, `winch/motor@gear_ratio` |
 //! | motor speed limit | `winch/motor@angular_velocity` (rpm) |
+//! | motor acceleration limit | `winch/motor@angular_acceleration` (rad/s^2, see below) |
+//! | motor rotor inertia | `winch/motor@inertia` (kg m^2) |
 //! | cable EA, mass per metre | `cable@elasticity` x the rope area, `cable@weight` (kg/m) |
 //!
 //! Tolerance: unknown elements and attributes are ignored, numbers may carry whitespace,
@@ -69,7 +71,7 @@ use crate::model::{
 use crate::pattern::MotionPattern;
 
 /// The maximum tension (N) used when a file gives none (no `f_max`, no `max_cable_load`).
-pub const DEFAULT_TENSION_MAX: f64 = 1000.0;
+pub use super::DEFAULT_TENSION_MAX;
 
 /// Loads a `.wcrfx` file.
 pub fn load(path: &Path) -> Result<RobotModel> {
@@ -178,6 +180,7 @@ pub fn parse(text: &str, source: &str, default_name: &str) -> Result<RobotModel>
         platform: Platform { mass, com, inertia, shape: None },
         gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     };
     model.mark_defaulted(defaulted);
     let in_one_plane = super::common_z(&model.cables).is_some();
@@ -194,7 +197,10 @@ pub fn parse(text: &str, source: &str, default_name: &str) -> Result<RobotModel>
         MotionPattern::Spatial if in_one_plane => super::flatten_to_plane(&mut model),
         _ => {}
     }
-    model.validate().map_err(|e| if e.file().is_some() { e } else { e.with_file(source) })?;
+    model
+        .orthonormalize_rotations()
+        .and_then(|()| model.validate())
+        .map_err(|e| if e.file().is_some() { e } else { e.with_file(source) })?;
     Ok(model)
 }
 
@@ -283,6 +289,7 @@ fn read_winch(
     let mut w = Winch::default();
     let set = |v: Option<f64>| v.filter(|&x| x != 0.0);
     let (mut drum, mut gear, mut speed) = (None, None, None);
+    let (mut acceleration, mut inertia) = (None, None);
     if let Some(winch) = winch {
         if let Some(d) = child(winch, "drum") {
             drum = set(attr_f64(d, "r_drum", source)?);
@@ -290,6 +297,8 @@ fn read_winch(
         if let Some(motor) = child(winch, "motor") {
             gear = set(attr_f64(motor, "gear_ratio", source)?);
             speed = set(attr_f64(motor, "angular_velocity", source)?);
+            acceleration = set(attr_f64(motor, "angular_acceleration", source)?);
+            inertia = set(attr_f64(motor, "inertia", source)?);
         }
     }
     match drum {
@@ -303,6 +312,14 @@ fn read_winch(
     match speed {
         Some(rpm) => w.motor_speed_limit = rpm * core::f64::consts::TAU / 60.0,
         None => defaulted.push(DefaultedField::MotorSpeedLimit),
+    }
+    match acceleration {
+        Some(a) => w.motor_acceleration_limit = a,
+        None => defaulted.push(DefaultedField::MotorAccelerationLimit),
+    }
+    match inertia {
+        Some(j) => w.motor_inertia = j,
+        None => defaulted.push(DefaultedField::MotorInertia),
     }
     Ok(w)
 }
@@ -321,7 +338,6 @@ fn read_cable(
         return Ok(p);
     };
     let set = |v: Option<f64>| v.filter(|&x| x != 0.0);
-    let ratio = p.damping / p.axial_stiffness;
     match set(attr_f64(cable, "radius", source)?) {
         Some(d) => p.diameter = d,
         None => defaulted.push(DefaultedField::CableDiameter),
@@ -329,14 +345,11 @@ fn read_cable(
     if let Some(e) = set(attr_f64(cable, "elasticity", source)?) {
         p.axial_stiffness = e * core::f64::consts::PI * p.diameter * p.diameter / 4.0;
     } else {
-        let default = CableProperties::default();
         // Keep the default modulus on the file's diameter.
-        p.axial_stiffness = default.axial_stiffness
-            * (p.diameter / default.diameter)
-            * (p.diameter / default.diameter);
+        p.axial_stiffness = CableProperties::default_axial_stiffness(p.diameter);
         defaulted.push(DefaultedField::AxialStiffness);
     }
-    p.damping = ratio * p.axial_stiffness;
+    p.damping = CableProperties::default_damping(p.axial_stiffness);
     defaulted.push(DefaultedField::Damping);
     match set(attr_f64(cable, "weight", source)?) {
         Some(kg_per_m) => p.mass_per_metre = kg_per_m,

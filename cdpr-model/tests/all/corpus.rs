@@ -72,6 +72,14 @@ fn wirex_hrpcables_winch_and_platform() {
     // The Tecnalia winch (the chains name "IPAnema-Winde", which the file lacks).
     assert_eq!((model.winch.drum_radius, model.winch.gear_ratio), (0.075, 25.0));
     assert!((model.winch.motor_speed_limit - 6000.0 * std::f64::consts::TAU / 60.0).abs() < 1e-9);
+    // <motor inertia="0.001527" angular_acceleration="0">: 0 is "not set".
+    assert_eq!(model.winch.motor_inertia, 0.001527);
+    assert_eq!(
+        model.winch.motor_acceleration_limit,
+        cdpr_model::Winch::DEFAULT_MOTOR_ACCELERATION_LIMIT
+    );
+    assert!(model.defaulted.contains(&cdpr_model::DefaultedField::MotorAccelerationLimit));
+    assert!(!model.defaulted.contains(&cdpr_model::DefaultedField::MotorInertia));
     assert_eq!(model.platform.mass, 5.0);
     assert_eq!(model.platform.com, Vector3::new(0.0, 0.0, 0.2));
     assert_eq!(
@@ -223,6 +231,74 @@ fn hrpcable_preset_matches_the_ocdpr_file() {
     assert_eq!(json["platform"]["mass"].as_f64().unwrap(), preset.platform.mass);
     assert_eq!(column(&json["platform"]["pos_PG_loc"]), preset.platform.com);
     assert_eq!(json["motion_pattern"], "THREE_R_THREE_T");
+
+    // The OCDPR importer reads the same file (trailing commas and all) into the same
+    // geometry and mass; the limits, winch and rope are defaults, and it says so.
+    let model = io::load(&root.join("ocdpr/8_cable_HRPCable.json")).unwrap();
+    assert_eq!(model.motion_pattern, MotionPattern::Spatial);
+    assert_eq!(model.cable_count(), preset.cable_count());
+    for (i, (a, b)) in model.cables.iter().zip(&preset.cables).enumerate() {
+        assert_eq!((a.anchor, a.attachment), (b.anchor, b.attachment), "cable {}", i + 1);
+        assert!(a.pulley.is_none(), "radius 0: a point anchor");
+    }
+    assert_eq!(
+        (model.platform.mass, model.platform.com),
+        (preset.platform.mass, preset.platform.com)
+    );
+    assert_eq!(model.gravity, preset.gravity, "gravity_axis [0; 0; 1] is z up");
+    assert!(model.defaulted.contains(&cdpr_model::DefaultedField::TensionMax));
+    assert!(model.defaulted.contains(&cdpr_model::DefaultedField::MotorInertia));
+    assert!(model.import_notes.is_empty());
+    assert_eq!(wrench_matrix_rank(model), 6);
+}
+
+/// Every model file of the corpus, whatever its format, loads through `io::load` (as
+/// `cdpr model show --robot PATH` does), validates, and gives a finite W of full rank.
+#[test]
+#[ignore = "needs CDPR_MODEL_CORPUS"]
+fn every_corpus_file_loads() {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        let mut entries: Vec<PathBuf> =
+            std::fs::read_dir(dir).unwrap().flatten().map(|e| e.path()).collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                let is_caspr = std::fs::read_dir(&p)
+                    .unwrap()
+                    .flatten()
+                    .any(|e| e.file_name().to_string_lossy().ends_with("_bodies.xml"));
+                if is_caspr {
+                    out.push(p);
+                } else {
+                    walk(&p, out);
+                }
+            } else if matches!(
+                p.extension().and_then(|e| e.to_str()),
+                Some("wcrfx" | "json" | "toml" | "urdf")
+            ) {
+                out.push(p);
+            }
+        }
+    }
+    let mut specs = Vec::new();
+    walk(&corpus(), &mut specs);
+    // 3 WireX files, 2 CASPR models, the OCDPR file.
+    assert!(specs.len() >= 6, "{specs:?}");
+    assert!(specs.iter().any(|p| p.extension().is_some_and(|e| e == "json")), "{specs:?}");
+    for spec in specs {
+        let model = io::load(&spec).unwrap_or_else(|e| panic!("{}: {e}", spec.display()));
+        let n = model.dof();
+        assert_eq!(wrench_matrix_rank(model.clone()), n, "{}", spec.display());
+        // Its native copy is the same robot.
+        let copy = io::from_toml_str(&io::to_toml_string(&model).unwrap()).unwrap();
+        assert_eq!(copy, model, "{}", spec.display());
+        println!(
+            "loaded {} ({}, m = {})",
+            spec.display(),
+            model.motion_pattern,
+            model.cable_count()
+        );
+    }
 }
 
 #[test]

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use crate::common::{assert_same_robot, close, fixture};
 use cdpr_model::io::{self, caspr, urdf, wirex};
-use cdpr_model::{ErrorKind, MotionPattern, Robot, RobotModel, Shape, presets};
+use cdpr_model::{DefaultedField, ErrorKind, MotionPattern, Robot, RobotModel, Shape, presets};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 fn example_path() -> PathBuf {
@@ -55,12 +55,40 @@ fn files_written_by_earlier_versions_write_back_byte_for_byte() {
         let path = entry.unwrap().path();
         let text = std::fs::read_to_string(&path).unwrap();
         let model = io::load(&path).unwrap();
-        let written = match path.extension().and_then(|e| e.to_str()) {
-            Some("toml") => io::to_toml_string(&model).unwrap(),
-            Some("json") => io::to_json_string(&model).unwrap(),
+        // Those files predate the motor's acceleration limit and inertia: they read with
+        // the defaults, and the writer adds them after the speed limit.
+        let speed = "628.3185307179587";
+        let (written, expected) = match path.extension().and_then(|e| e.to_str()) {
+            Some("toml") => (
+                io::to_toml_string(&model).unwrap(),
+                text.replace(
+                    &format!("motor_speed_limit = {speed}\n"),
+                    &format!(
+                        "motor_speed_limit = {speed}\nmotor_acceleration_limit = 20000.0\n\
+                         motor_inertia = 0.001527\n"
+                    ),
+                ),
+            ),
+            Some("json") => (
+                io::to_json_string(&model).unwrap(),
+                text.replace(
+                    &format!("\"motor_speed_limit\": {speed}\n"),
+                    &format!(
+                        "\"motor_speed_limit\": {speed},\n    \"motor_acceleration_limit\": \
+                         20000.0,\n    \"motor_inertia\": 0.001527\n"
+                    ),
+                ),
+            ),
             _ => continue,
         };
-        assert_eq!(written, text, "{}", path.display());
+        assert_ne!(expected, text, "{}: the winch lines", path.display());
+        assert_eq!(
+            model.defaulted,
+            [DefaultedField::MotorAccelerationLimit, DefaultedField::MotorInertia],
+            "{}",
+            path.display()
+        );
+        assert_eq!(written, expected, "{}", path.display());
         seen += 1;
     }
     assert_eq!(seen, 5, "the fixtures of {}", dir.display());
@@ -191,6 +219,10 @@ fn the_box_robot_is_the_same_in_every_format() {
     assert_eq!(wcrfx.winch.drum_radius, native.winch.drum_radius); // the named winch, not the first
     assert_eq!(wcrfx.winch.gear_ratio, native.winch.gear_ratio);
     assert!(close(wcrfx.winch.motor_speed_limit, native.winch.motor_speed_limit, 1e-12));
+    // <motor inertia="0.0004" angular_acceleration="1500">, as box.toml writes them.
+    assert_eq!(wcrfx.winch.motor_inertia, 0.0004);
+    assert_eq!(wcrfx.winch.motor_acceleration_limit, 1500.0);
+    assert_eq!(wcrfx.winch, native.winch);
     let (a, b) = (&wcrfx.cable_properties, &native.cable_properties);
     assert!(close(a.axial_stiffness, b.axial_stiffness, 1e-12));
     assert!(close(a.damping, b.damping, 1e-9));
@@ -573,8 +605,14 @@ fn imported_models_say_what_was_defaulted() {
     assert_eq!(D::DrumRadius.value(&native), Winch::default().drum_radius);
     assert_eq!(D::DrumRadius.name(), "winch.drum_radius");
     // Files that give everything, and the presets, have nothing defaulted.
-    for path in ["box.toml", "written/hull.toml", "written/box_urdf.toml"] {
-        assert_eq!(io::load(&fixture(path)).unwrap().defaulted, [], "{path}");
+    assert_eq!(io::load(&fixture("box.toml")).unwrap().defaulted, []);
+    // Files from before the motor's acceleration and inertia: those two only.
+    for path in ["written/hull.toml", "written/box_urdf.toml"] {
+        assert_eq!(
+            io::load(&fixture(path)).unwrap().defaulted,
+            [D::MotorAccelerationLimit, D::MotorInertia],
+            "{path}"
+        );
     }
     for name in presets::NAMES {
         assert_eq!(presets::by_name(name).unwrap().defaulted, [], "{name}");

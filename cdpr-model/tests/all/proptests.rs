@@ -73,6 +73,8 @@ fn random_model(seed: u64) -> RobotModel {
             drum_radius: ugly(&mut rng, -3, 0).abs(),
             gear_ratio: ugly(&mut rng, 0, 2).abs(),
             motor_speed_limit: ugly(&mut rng, 1, 3).abs(),
+            motor_acceleration_limit: ugly(&mut rng, 2, 5).abs(),
+            motor_inertia: ugly(&mut rng, -5, -2).abs(),
         },
         cable_properties: CableProperties {
             axial_stiffness: ugly(&mut rng, 4, 7).abs(),
@@ -88,6 +90,7 @@ fn random_model(seed: u64) -> RobotModel {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81) + rng.vec3(0.1),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }
 
@@ -194,9 +197,22 @@ fn break_model(model: &mut RobotModel, which: usize, rng: &mut Rng) -> Breakage 
             model.cables[i].pulley = Some(Pulley { frame: Matrix3::identity() * 1.1, radius: 0.1 });
             Breakage { kind: ErrorKind::InvalidRotation, cable, field: "pulley_frame" }
         }
-        _ => {
+        15 => {
             model.cables[i].tension_min = bad;
             Breakage { kind: ErrorKind::NonFinite, cable, field: "tension_min" }
+        }
+        16 => {
+            model.winch.motor_acceleration_limit =
+                if rng.uniform() < 0.5 { 0.0 } else { -rng.range(1.0, 1e4) };
+            Breakage {
+                kind: ErrorKind::InvalidWinch,
+                cable: None,
+                field: "winch.motor_acceleration_limit",
+            }
+        }
+        _ => {
+            model.winch.motor_inertia = bad;
+            Breakage { kind: ErrorKind::NonFinite, cable: None, field: "winch.motor_inertia" }
         }
     }
 }
@@ -215,7 +231,7 @@ proptest! {
     }
 
     #[test]
-    fn every_broken_field_is_named(seed in any::<u64>(), which in 0usize..16) {
+    fn every_broken_field_is_named(seed in any::<u64>(), which in 0usize..18) {
         let mut model = random_model(seed);
         let mut rng = Rng::new(seed ^ 0xABCD);
         let expected = break_model(&mut model, which, &mut rng);

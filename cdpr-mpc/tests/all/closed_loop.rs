@@ -210,6 +210,7 @@ fn six_cables_for_six_dof() {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     };
     let robot = Robot::<6, 6>::new(model).unwrap();
     let x = pose(0.05, -0.03, 1.5);

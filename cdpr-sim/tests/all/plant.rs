@@ -472,6 +472,7 @@ fn start_check_finds_the_tensions_of_a_small_symmetric_platform() {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     };
     let robot = Robot::<6, 8>::new(model.clone()).unwrap();
     let x = SVector::<f64, 6>::new(0.0, 0.0, 1.2, 0.0, 0.0, 0.0);
