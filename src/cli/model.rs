@@ -13,7 +13,8 @@ use super::{CliResult, to_json};
 /// `cdpr model ...`
 #[derive(Debug, Subcommand)]
 pub enum ModelCommand {
-    /// Print the model as JSON.
+    /// Print the model as JSON (the native copy's numbers); on stderr, warnings naming
+    /// the numbers that are defaults and those changed on import.
     Show {
         /// Preset name, model file (.toml, .json, .wcrfx, .urdf), CASPR directory or
         /// `bodies.xml,cables.xml`.
@@ -21,8 +22,9 @@ pub enum ModelCommand {
         robot: String,
     },
     /// Check a model file: exit 0 with a one-line summary (and warning lines naming the
-    /// numbers the file does not give, filled in with defaults, and cables that share an
-    /// anchor or attachment point), or 2 with the error (also for a geometry that cannot
+    /// numbers the file does not give, filled in with defaults, the rotations written with
+    /// few digits and re-orthonormalised, and cables that share an anchor or attachment
+    /// point), or 2 with the error (also for a geometry that cannot
     /// hold the platform at the zero pose: a zero-length cable, W of rank below n).
     Validate {
         /// The robot spec, as for `--robot`.
@@ -78,6 +80,22 @@ pub fn defaults_warning(model: &RobotModel) -> Option<String> {
     ))
 }
 
+/// The warning about the numbers the importer changed to make `model` valid (rotation
+/// matrices written with few digits, re-orthonormalised), naming each with its measured
+/// error; `None` when there are none.
+pub fn import_notes_warning(model: &RobotModel) -> Option<String> {
+    if model.import_notes.is_empty() {
+        return None;
+    }
+    let notes: Vec<String> = model.import_notes.iter().map(ToString::to_string).collect();
+    Some(format!(
+        "warning: {}: changed on import: {} (the nearest rotation; `cdpr model convert` writes \
+         the corrected matrices)",
+        model.name,
+        notes.join(", ")
+    ))
+}
+
 /// Runs a `cdpr model` subcommand.
 ///
 /// # Errors
@@ -87,7 +105,7 @@ pub fn run(cmd: &ModelCommand) -> CliResult {
         ModelCommand::Show { robot } => {
             let m = load_robot(robot)?;
             // On stderr: stdout stays the model's JSON.
-            if let Some(warning) = defaults_warning(&m) {
+            for warning in [defaults_warning(&m), import_notes_warning(&m)].into_iter().flatten() {
                 eprintln!("{warning}");
             }
             to_json(&model_json(&m))
@@ -111,7 +129,7 @@ pub fn run(cmd: &ModelCommand) -> CliResult {
                 m.cable_count(),
                 m.platform.mass
             );
-            if let Some(warning) = defaults_warning(&m) {
+            for warning in [defaults_warning(&m), import_notes_warning(&m)].into_iter().flatten() {
                 text.push('\n');
                 text.push_str(&warning);
             }

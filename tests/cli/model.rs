@@ -200,6 +200,8 @@ fn defaulted_numbers_are_named() {
             "winch.drum_radius = 0.075",
             "winch.gear_ratio = 25",
             "winch.motor_speed_limit = ",
+            "winch.motor_acceleration_limit = 20000",
+            "winch.motor_inertia = 0.001527",
             "cable_properties.axial_stiffness = ",
             "cable_properties.damping = ",
             "cable_properties.mass_per_metre = 0.14",
@@ -223,6 +225,82 @@ fn defaulted_numbers_are_named() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("defaults used: cable_properties.damping = "), "{text}");
     assert!(!text.contains("winch."), "{text}");
+}
+
+/// A pulley frame written to 7 digits is re-orthonormalised, and both `validate` and
+/// `show` say so on a `warning:` line naming the cable and the error; to 3 digits it is
+/// refused with the error.
+#[test]
+fn rounded_rotations_are_repaired_and_reported() {
+    let text = std::fs::read_to_string(fixture("box.toml")).unwrap();
+    let header = "[[cables]] # cable 1\n";
+    assert!(text.contains(header));
+    let frame = |c: &str, s: &str| {
+        format!(
+            "{header}pulley_radius = 0.05\npulley_frame = [[{c}, -{s}, 0.0], [{s}, {c}, 0.0], \
+             [0.0, 0.0, 1.0]]\n"
+        )
+    };
+    let rounded = tmp("rounded_frame.toml");
+    std::fs::write(&rounded, text.replacen(header, &frame("0.8660254", "0.5"), 1)).unwrap();
+    let out = cdpr(&["model", "validate", rounded.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text_out = String::from_utf8(out.stdout).unwrap();
+    let warning = text_out
+        .lines()
+        .find(|l| l.contains("re-orthonormalised"))
+        .unwrap_or_else(|| panic!("{text_out}"));
+    assert!(warning.starts_with("warning: box: changed on import: cable 1 pulley_frame"));
+    assert!(warning.contains("orthonormality error 6.6e-9"), "{warning}");
+    let out = cdpr(&["model", "show", "--robot", rounded.to_str().unwrap()]);
+    assert!(out.status.success());
+    assert_eq!(String::from_utf8(out.stderr).unwrap().trim_end(), warning);
+    let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f = matrix(&json["cables"][0]["pulley_frame"]);
+    // The corrected matrix: orthonormal to rounding.
+    let dot = f[0][0] * f[0][0] + f[1][0] * f[1][0] + f[2][0] * f[2][0];
+    assert!((dot - 1.0).abs() < 1e-15, "{f:?}");
+
+    let coarse = tmp("coarse_frame.toml");
+    std::fs::write(&coarse, text.replacen(header, &frame("0.866", "0.5"), 1)).unwrap();
+    let out = cdpr(&["model", "validate", coarse.to_str().unwrap()]);
+    assert_bad_input(&out, "cable 1");
+    assert_bad_input(&out, "pulley_frame");
+    assert_bad_input(&out, "= 4.4");
+    assert_bad_input(&out, "more than the 1e-5");
+}
+
+/// An OCDPR JSON file (GRAB lab) loads as such, not as a native JSON model.
+#[test]
+fn ocdpr_json_files_load() {
+    let path = tmp("two_by_two_ocdpr.json");
+    let actuator = |a: [f64; 3], b: [f64; 3]| {
+        format!(
+            "{{\"active\": true, \"pulley\": {{\"radius\": 0, \"pos_OD_glob\": [[{}], [{}], [{}]],}}, \
+             \"winch\": {{\"pos_PA_loc\": [[{}], [{}], [{}]]}}}}",
+            a[0], a[1], a[2], b[0], b[1], b[2]
+        )
+    };
+    let cables = [
+        actuator([-1.0, -1.0, 0.0], [-0.1, -0.1, 0.0]),
+        actuator([1.0, -1.0, 0.0], [0.1, -0.1, 0.0]),
+        actuator([1.0, 1.0, 0.0], [0.1, 0.1, 0.0]),
+        actuator([-1.0, 1.0, 0.0], [-0.1, 0.1, 0.0]),
+    ];
+    let text = format!(
+        "{{\"motion_pattern\": \"ONE_R_TWO_T\", \"actuator\": [{},], \"platform\": {{\"mass\": 2, \
+         \"inertia_mat_G_loc\": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.02]]}}}}",
+        cables.join(",")
+    );
+    std::fs::write(&path, text).unwrap();
+    let spec = path.to_str().unwrap();
+    let v = show(spec);
+    check_contract(&v, true);
+    assert_eq!(v["motion_pattern"], "2T1R");
+    assert_eq!(v["cables"].as_array().unwrap().len(), 4);
+    let out = cdpr(&["model", "show", "--robot", spec]);
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(stderr.contains("cables.tension_max = 1000"), "{stderr}");
 }
 
 fn assert_bad_input(out: &Output, needle: &str) {
