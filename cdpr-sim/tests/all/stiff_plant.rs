@@ -37,6 +37,7 @@ pub fn stiff_model() -> RobotModel {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     }
 }
 
@@ -160,6 +161,7 @@ fn the_step_comes_from_the_closed_form_mode_of_a_point_mass_between_two_springs(
         },
         gravity: Vector3::zeros(),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     };
     let ea = model.cable_properties.axial_stiffness;
     let beta = model.cable_properties.damping / ea;
