@@ -159,8 +159,10 @@ pub struct PlantSettings<const N: usize, const M: usize> {
 }
 
 impl<const N: usize, const M: usize> PlantSettings<N, M> {
-    /// Defaults for `model` starting at `start_pose`: the step from the robot, 1 ms actuation delay,
-    /// the default motor, load pins and encoders, no events or faults, seed 1.
+    /// Defaults for `model` starting at `start_pose`: the step from the robot, 1 ms actuation
+    /// delay, the default motor with the model's acceleration limit
+    /// (`Winch::motor_acceleration_limit`), the default load pins and encoders, no events or
+    /// faults, seed 1.
     pub fn new(model: RobotModel, start_pose: SVector<f64, N>) -> Self {
         PlantSettings {
             model,
@@ -168,7 +170,11 @@ impl<const N: usize, const M: usize> PlantSettings<N, M> {
             check_step: true,
             start_pose,
             start_tensions: None,
-            motor: MotorSettings::default(),
+            // The model's motor limit (a file's, or the documented default); the rotor's
+            // inertia needs no term here: a velocity-controlled drive follows its command
+            // whatever the cable pulls (the lag and the acceleration limit model its loop).
+            motor: MotorSettings::default()
+                .acceleration_limit(model.winch.motor_acceleration_limit),
             load_pins: LoadPinSettings::default(),
             encoder: EncoderSettings::default(),
             actuation_delay: 1e-3,
