@@ -164,6 +164,7 @@ impl<const N: usize, const M: usize> PlantSettings<N, M> {
     /// (`Winch::motor_acceleration_limit`), the default load pins and encoders, no events or
     /// faults, seed 1.
     pub fn new(model: RobotModel, start_pose: SVector<f64, N>) -> Self {
+        let acceleration_limit = model.winch.motor_acceleration_limit;
         PlantSettings {
             model,
             step: None,
@@ -173,8 +174,7 @@ impl<const N: usize, const M: usize> PlantSettings<N, M> {
             // The model's motor limit (a file's, or the documented default); the rotor's
             // inertia needs no term here: a velocity-controlled drive follows its command
             // whatever the cable pulls (the lag and the acceleration limit model its loop).
-            motor: MotorSettings::default()
-                .acceleration_limit(model.winch.motor_acceleration_limit),
+            motor: MotorSettings::default().acceleration_limit(acceleration_limit),
             load_pins: LoadPinSettings::default(),
             encoder: EncoderSettings::default(),
             actuation_delay: 1e-3,
