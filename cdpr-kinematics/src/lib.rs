@@ -108,6 +108,7 @@ pub mod error;
 pub mod fk;
 pub mod ik;
 mod linalg;
+pub mod modes;
 pub mod tension;
 pub mod trajectory;
 #[cfg(feature = "std")]

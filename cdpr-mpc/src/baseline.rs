@@ -104,27 +104,9 @@ pub fn fastest_cable_mode<const N: usize, const M: usize>(
     robot: &Robot<N, M>,
     pose: &SVector<f64, N>,
 ) -> Option<f64> {
-    let w = robot.wrench_matrix(pose);
-    let lengths = robot.lengths(pose);
-    let axial = robot.model().cable_properties.axial_stiffness;
-    let stiffness = SVector::<f64, M>::from_fn(|i, _| axial / lengths[i]);
-    // Dynamic matrices: the symmetric eigenvalues of a const-generic size need `N - 1`.
-    let platform_stiffness = nalgebra::DMatrix::<f64>::from_fn(N, N, |r, c| {
-        (0..M).map(|i| w[(r, i)] * w[(c, i)] * stiffness[i]).sum()
-    });
-    let mass = robot.mass_matrix(pose);
-    let mass = nalgebra::DMatrix::<f64>::from_fn(N, N, |r, c| mass[(r, c)]);
-    if !(all_finite(platform_stiffness.as_slice()) && all_finite(mass.as_slice())) {
-        return None;
-    }
-    // lambda(M^-1 S) = lambda(L^-1 S L^-T) with M = L L^T: a symmetric problem.
-    let chol = mass.cholesky()?;
-    let l = chol.l();
-    let half = l.solve_lower_triangular(&platform_stiffness)?;
-    let symmetric = l.solve_lower_triangular(&half.transpose())?;
-    let symmetric = (&symmetric + symmetric.transpose()) * 0.5;
-    let largest = symmetric.symmetric_eigenvalues().max();
-    let mode = ComplexField::sqrt(largest.max(0.0));
+    let stiffness = cdpr_kinematics::modes::axial_stiffnesses(robot, pose);
+    let (_, fastest) = cdpr_kinematics::modes::cable_modes_squared(robot, pose, &stiffness)?;
+    let mode = ComplexField::sqrt(fastest);
     (mode.is_finite() && mode > 0.0).then_some(mode)
 }
 

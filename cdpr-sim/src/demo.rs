@@ -168,6 +168,11 @@ pub fn plan_demo(model: &RobotModel) -> Result<Demo, ScenarioError> {
     Ok(Demo { scenario, tension_margin })
 }
 
+/// Evaluates poses: `Some(capacity margin)` inside the narrowed static workspace, `None`
+/// outside.
+type MarginsOf<'a, const N: usize> =
+    dyn Fn(&[SVector<f64, N>]) -> Result<Vec<Option<f64>>, String> + 'a;
+
 /// Start pose, goal pose and distance (m) of the demo, as pose vectors of the pattern.
 type Plan = Result<(Vec<f64>, Vec<f64>, f64), String>;
 
@@ -178,7 +183,7 @@ fn plan_move<const N: usize>(
     model: &RobotModel,
     pattern: MotionPattern,
     fraction: f64,
-    margins_of: &dyn Fn(&[SVector<f64, N>]) -> Result<Vec<Option<f64>>, String>,
+    margins_of: &MarginsOf<'_, N>,
 ) -> Plan {
     let anchors: Vec<Vector3<f64>> = model.cables.iter().map(|c| c.anchor).collect();
     let (low, high) = anchors.iter().fold(
@@ -192,7 +197,7 @@ fn plan_move<const N: usize>(
     let extent = high - low;
     let largest =
         if planar { extent.x.max(extent.y) } else { extent.x.max(extent.y).max(extent.z) };
-    if !(largest > 0.0) {
+    if largest.is_nan() || largest <= 0.0 {
         return Err("the cable anchors coincide".into());
     }
     // Along gravity (its dominant axis), the search reaches one extent beyond the box.

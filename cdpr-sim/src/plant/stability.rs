@@ -30,8 +30,9 @@
 //! against `EA / l_i`, that is `tau / EA`, below 1 % up to ten times the tension limits of
 //! a steel rope) and the change of the mode between checks; the safety factor covers both.
 
+use cdpr_kinematics::modes::{reduced_stiffness, symmetric_eigenvalue_range};
 use cdpr_model::Robot;
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 
 /// The step the plant never exceeds on its own (s): the historical fixed step, which keeps
 /// every run on a robot whose bound lies above it (HRPCable) identical.
@@ -63,49 +64,6 @@ pub fn stable_step_bound(omega_squared: f64, damping_rate: f64) -> f64 {
     2.0 / (half_gamma + (omega_squared + half_gamma * half_gamma).sqrt())
 }
 
-/// The largest eigenvalue of the symmetric matrix `a`, by cyclic Jacobi rotations:
-/// allocation-free for any `N` (nalgebra's symmetric eigen-decomposition needs dimension
-/// bounds a generic `N` does not carry).
-pub(crate) fn largest_eigenvalue<const N: usize>(a: &SMatrix<f64, N, N>) -> f64 {
-    let mut a = (a + a.transpose()) * 0.5;
-    for _sweep in 0..64 {
-        let mut off = 0.0;
-        for p in 0..N {
-            for q in p + 1..N {
-                off += a[(p, q)] * a[(p, q)];
-            }
-        }
-        let scale = a.norm_squared();
-        if off.is_nan() || off <= f64::EPSILON * f64::EPSILON * scale {
-            break;
-        }
-        for p in 0..N {
-            for q in p + 1..N {
-                let apq = a[(p, q)];
-                if apq == 0.0 {
-                    continue;
-                }
-                // The rotation that zeroes a[p][q] (the smaller of the two angles).
-                let theta = (a[(q, q)] - a[(p, p)]) / (2.0 * apq);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..N {
-                    let (akp, akq) = (a[(k, p)], a[(k, q)]);
-                    a[(k, p)] = c * akp - s * akq;
-                    a[(k, q)] = s * akp + c * akq;
-                }
-                for k in 0..N {
-                    let (apk, aqk) = (a[(p, k)], a[(q, k)]);
-                    a[(p, k)] = c * apk - s * aqk;
-                    a[(q, k)] = s * apk + c * aqk;
-                }
-            }
-        }
-    }
-    (0..N).map(|k| a[(k, k)]).fold(f64::NEG_INFINITY, f64::max)
-}
-
 /// `omega_max^2`: the largest eigenvalue of `M^-1 W diag(k) W^T` at `pose`, the cables'
 /// stiffnesses `k` (N/m) acting on the platform through `dl = -W^T dx` (in the symmetric
 /// form `L^-1 K L^-T`, `M = L L^T`). With `quick`, a first try with the trace (an upper
@@ -118,49 +76,20 @@ pub(crate) fn stiffest_mode_squared<const N: usize, const M: usize>(
     stiffness: &SVector<f64, M>,
     quick: Option<(f64, f64)>,
 ) -> f64 {
-    let w = robot.wrench_matrix(pose);
-    let Some(chol) = robot.mass_matrix(pose).cholesky() else { return f64::NAN };
-    let Some(b) = chol.l().solve_lower_triangular(&w) else { return f64::NAN };
+    let Some(sym) = reduced_stiffness(robot, pose, stiffness) else { return f64::NAN };
     if let Some((step, damping_time)) = quick {
-        let trace: f64 = (0..M).map(|i| stiffness[i] * b.column(i).norm_squared()).sum();
+        let trace = sym.trace();
         if stable_step_bound(trace, damping_time * trace) >= step {
             return trace;
         }
     }
-    let mut sym = SMatrix::<f64, N, N>::zeros();
-    for i in 0..M {
-        let column = b.column(i);
-        sym += column * column.transpose() * stiffness[i];
-    }
-    if sym.iter().any(|v| !v.is_finite()) {
-        return f64::NAN;
-    }
-    largest_eigenvalue(&sym).max(0.0)
+    symmetric_eigenvalue_range(&sym).1.max(0.0)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{DMatrix, Matrix2};
-
-    #[test]
-    fn jacobi_gives_the_largest_eigenvalue_of_nalgebra() {
-        let mut rng = cdpr_rng::Rng::new(7);
-        for _ in 0..50 {
-            let g = SMatrix::<f64, 6, 6>::from_fn(|_, _| rng.uniform() - 0.5);
-            // A positive semi-definite matrix with a wide spread of scales, as M^-1 K has.
-            let d = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::<f64, 6>::from_fn(|k, _| {
-                10f64.powi(2 * k as i32)
-            }));
-            let a = g * d * g.transpose();
-            let expected = DMatrix::from_fn(6, 6, |r, c| a[(r, c)]).symmetric_eigenvalues().max();
-            let got = largest_eigenvalue(&a);
-            assert!((got - expected).abs() <= 1e-12 * expected, "{got} vs {expected}");
-        }
-        assert_eq!(largest_eigenvalue(&SMatrix::<f64, 1, 1>::new(3.5)), 3.5);
-        let two = SMatrix::<f64, 2, 2>::new(2.0, 1.0, 1.0, 2.0);
-        assert!((largest_eigenvalue(&two) - 3.0).abs() < 1e-15);
-    }
+    use nalgebra::Matrix2;
 
     /// The spectral radius of one step of the scheme on a mode, by the 2x2 eigenvalues.
     fn spectral_radius(h: f64, omega_squared: f64, gamma: f64) -> f64 {

@@ -293,7 +293,7 @@ struct DemoRun<'a> {
 }
 
 impl FixedSizeVisitor for DemoRun<'_> {
-    type Output = (RunReport, f64);
+    type Output = Result<(RunReport, f64), String>;
     fn task(&self) -> &str {
         "the demo run"
     }
@@ -301,7 +301,7 @@ impl FixedSizeVisitor for DemoRun<'_> {
         let options = ExperimentSettings::default().quick(true);
         let (report, summary) =
             run_fixed::<N, M>(robot.model(), self.scenario, self.controller, &options)
-                .unwrap_or_else(|e| panic!("{}: {e}", robot.model().name));
+                .map_err(|e| format!("{} / {}: {e}", robot.model().name, self.controller.name()))?;
         let (lo, hi) = (robot.tension_min(), robot.tension_max());
         let excursion = summary
             .records
@@ -309,7 +309,7 @@ impl FixedSizeVisitor for DemoRun<'_> {
             .flat_map(|r| (0..M).map(move |i| (i, r.true_tensions[i])))
             .map(|(i, t)| (lo[i] - t).max(t - hi[i]))
             .fold(f64::NEG_INFINITY, f64::max);
-        (report, excursion)
+        Ok((report, excursion))
     }
 }
 
@@ -321,9 +321,16 @@ fn demo_closed_loop(name: &str, model: &RobotModel) -> Result<String, String> {
     let mut line = format!("{name}:");
     let mut failures = Vec::new();
     for controller in [ControllerKind::Mpc, ControllerKind::Baseline] {
-        let (report, excursion) =
+        let run =
             StandardSizes::dispatch(model.clone(), DemoRun { scenario: &scenario, controller })
                 .unwrap();
+        let (report, excursion) = match run {
+            Ok(run) => run,
+            Err(failure) => {
+                failures.push(failure);
+                continue;
+            }
+        };
         let label = format!("{name} / {}", controller.name());
         if let Some(trip) = &report.supervisor_trip {
             failures.push(format!("{label}: trip {trip}"));
