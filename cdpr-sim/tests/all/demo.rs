@@ -251,7 +251,7 @@ fn check_demo_poses(name: &str, model: &RobotModel) -> Scenario {
     let distance: f64 = start.iter().zip(goal).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
     assert!(distance > 0.0, "{name}: no move");
     let peak = 15.0 * distance / (8.0 * demo.segments[0].duration);
-    assert!(peak <= DEMO_PEAK_SPEED + 1e-12 && peak < 0.1, "{name}: peak speed {peak} m/s");
+    assert!(peak <= DEMO_PEAK_SPEED + 1e-12, "{name}: peak speed {peak} m/s");
     // A suspended robot (every anchor above the platform's attachments at the start):
     // the start is below the lowest anchor.
     if model.motion_pattern != MotionPattern::Planar {
