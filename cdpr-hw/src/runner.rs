@@ -301,24 +301,10 @@ fn estimate_trusted(reason: &TripReason) -> bool {
 }
 
 /// The default following-error limit: a fifth of the smallest extent of the box of the
-/// cable anchors (the frame, [`anchor_box_smallest_extent`]), at least a millimetre.
+/// cable anchors (the frame, [`RobotModel::anchor_box_smallest_extent`](cdpr_model::RobotModel::anchor_box_smallest_extent)), at least a millimetre.
 pub fn default_following_error_limit<const N: usize, const M: usize>(robot: &Robot<N, M>) -> f64 {
-    let smallest = anchor_box_smallest_extent(robot);
+    let smallest = robot.model().anchor_box_smallest_extent();
     if smallest.is_finite() { (0.2 * smallest).max(1e-3) } else { f64::INFINITY }
-}
-
-/// The smallest non-zero extent of the box of `robot`'s cable anchors (m), the frame's
-/// length scale: the following-error limit and the tension loop's reference cable length
-/// ([`TensionLoopSettings::for_robot`]) scale with it. A planar robot's frame is flat; its
-/// smallest extent is in the plane. Infinite for anchors that all coincide.
-pub fn anchor_box_smallest_extent<const N: usize, const M: usize>(robot: &Robot<N, M>) -> f64 {
-    let mut lo = nalgebra::Vector3::repeat(f64::INFINITY);
-    let mut hi = nalgebra::Vector3::repeat(f64::NEG_INFINITY);
-    for a in robot.anchors().iter() {
-        lo = lo.inf(a);
-        hi = hi.sup(a);
-    }
-    (hi - lo).iter().copied().filter(|e| *e > 1e-9).fold(f64::INFINITY, f64::min)
 }
 
 /// Wake-up latency, period jitter and overruns of real-time mode.

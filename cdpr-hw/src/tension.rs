@@ -54,8 +54,6 @@
 use cdpr_model::{Robot, Winch};
 use nalgebra::{SMatrix, SVector};
 
-use crate::runner::anchor_box_smallest_extent;
-
 use crate::error::{Result, non_negative, positive};
 
 /// The 2 % settling time (s) of a +30 N null-space tension step with the default gains on
@@ -141,8 +139,8 @@ impl TensionLoopSettings {
     /// I = I_H P / P_H                       (the PI zero I / P = 37.5 rad/s scales with P)
     /// ```
     ///
-    /// `l_ref` is the smallest non-zero extent of the box of the cable anchors
-    /// ([`anchor_box_smallest_extent`]): a cable's loop gain grows as `1 / l0`, and the
+    /// `l_ref` is the smallest extent of the box of the cable anchors, flat directions left
+    /// out ([`RobotModel::anchor_box_smallest_extent`](cdpr_model::RobotModel::anchor_box_smallest_extent)): a cable's loop gain grows as `1 / l0`, and the
     /// shortest cables of a workspace scale with the frame (HRPCable: `l_ref` = 2.78 m,
     /// loop gain 269 rad/s; the pick-and-place path's shortest cable, 2.58 m, has 290
     /// rad/s). `_H` are [HRPCable's values](hrpcable), so HRPCable gets `P = 0.08`,
@@ -157,7 +155,7 @@ impl TensionLoopSettings {
     ) -> Self {
         let model = robot.model();
         let winch = &model.winch;
-        let l_ref = anchor_box_smallest_extent(robot);
+        let l_ref = robot.model().anchor_box_smallest_extent();
         // Ratios, each exactly 1 on HRPCable at 1 kHz.
         let scale = (l_ref / hrpcable::REFERENCE_LENGTH)
             * (winch.gear_ratio / hrpcable::GEAR_RATIO)

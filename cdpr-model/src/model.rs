@@ -346,6 +346,27 @@ impl RobotModel {
         self.motion_pattern.dof()
     }
 
+    /// The box of the cable anchors: its lowest and highest corners (base frame, m);
+    /// infinite for a model without cables.
+    pub fn anchor_box(&self) -> (Vector3<f64>, Vector3<f64>) {
+        self.cables.iter().fold(
+            (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+            |(lo, hi), c| (lo.inf(&c.anchor), hi.sup(&c.anchor)),
+        )
+    }
+
+    /// The frame's length scale (m): the smallest extent of the anchors' box, leaving out
+    /// directions in which the box is flat (less than a tenth of its largest extent: a
+    /// planar robot's z, the anchors of a suspended robot, all near one height). The
+    /// default weights, the tension loop's reference cable length and the following-error
+    /// limit scale with it. Infinite for anchors that all coincide.
+    pub fn anchor_box_smallest_extent(&self) -> f64 {
+        let (lo, hi) = self.anchor_box();
+        let extent = hi - lo;
+        let largest = extent.iter().copied().fold(0.0, f64::max);
+        extent.iter().copied().filter(|e| *e > 0.1 * largest).fold(f64::INFINITY, f64::min)
+    }
+
     /// The number of cables m.
     pub fn cable_count(&self) -> usize {
         self.cables.len()

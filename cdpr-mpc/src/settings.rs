@@ -169,8 +169,9 @@ pub const DEFAULT_OBSERVER_GAIN: f64 = 0.3;
 pub struct RobotScales {
     /// The platform's mass `m` (kg).
     pub mass: f64,
-    /// The frame's length scale `L` (m): the smallest non-zero extent of the box of the
-    /// cable anchors (a planar robot's flat direction is left out).
+    /// The frame's length scale `L` (m): the smallest extent of the box of the cable
+    /// anchors, flat directions (a planar robot's z, a suspended robot's anchor height)
+    /// left out ([`RobotModel::anchor_box_smallest_extent`](cdpr_model::RobotModel::anchor_box_smallest_extent)).
     pub length: f64,
     /// The tension range `R` (N): the mean of `tau_max - tau_min` over the cables.
     pub tension_range: f64,
@@ -203,7 +204,7 @@ impl RobotScales {
     pub fn of<const N: usize, const M: usize>(robot: &Robot<N, M>) -> Self {
         let model = robot.model();
         let mass = model.platform.mass;
-        let length = anchor_box_smallest_extent(robot);
+        let length = robot.model().anchor_box_smallest_extent();
         let tension_range =
             (0..M).map(|i| robot.tension_max()[i] - robot.tension_min()[i]).sum::<f64>() / M as f64;
         let com = model.platform.com;
@@ -227,19 +228,6 @@ impl RobotScales {
 
 /// HRPCable's radius of gyration, `sqrt(4 kg m^2 / 23.0305 kg)` (m).
 const HRPCABLE_GYRATION_RADIUS: f64 = 0.416_752_594_571_355_4;
-
-/// The smallest non-zero extent of the box of `robot`'s cable anchors (m): the frame's
-/// length scale. Flat directions (a planar robot's z) are left out; infinite only for a
-/// robot whose anchors all coincide.
-pub fn anchor_box_smallest_extent<const N: usize, const M: usize>(robot: &Robot<N, M>) -> f64 {
-    let mut lo = nalgebra::Vector3::repeat(f64::INFINITY);
-    let mut hi = nalgebra::Vector3::repeat(f64::NEG_INFINITY);
-    for a in robot.anchors().iter() {
-        lo = lo.inf(a);
-        hi = hi.sup(a);
-    }
-    (hi - lo).iter().copied().filter(|e| *e > 1e-9).fold(f64::INFINITY, f64::min)
-}
 
 /// Settings of [`crate::Mpc`]. Start from [`MpcSettings::paper`] (6-DOF robots) or
 /// [`MpcSettings::new`], change fields with the builder methods, and let

@@ -185,11 +185,7 @@ fn plan_move<const N: usize>(
     fraction: f64,
     margins_of: &MarginsOf<'_, N>,
 ) -> Plan {
-    let anchors: Vec<Vector3<f64>> = model.cables.iter().map(|c| c.anchor).collect();
-    let (low, high) = anchors.iter().fold(
-        (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
-        |(lo, hi), a| (lo.inf(a), hi.sup(a)),
-    );
+    let (low, high) = model.anchor_box();
     if !(low.iter().chain(high.iter()).all(|v| v.is_finite())) {
         return Err("the model has no cables".into());
     }
