@@ -82,3 +82,30 @@ fn ipanema1_and_planar4_numbers() {
     assert_eq!((p4.platform.mass, p4.platform.inertia[(2, 2)]), (5.0, 0.1));
     assert!(p4.cables.iter().all(|c| (c.tension_min, c.tension_max) == (0.001, 60.0)));
 }
+
+#[test]
+fn the_frames_length_scale_leaves_flat_directions_out() {
+    // HRPCable: the z extent of its anchors, the smallest of the three.
+    let hrpcable = cdpr_model::presets::hrpcable();
+    let (lo, hi) = hrpcable.anchor_box();
+    let extents = hi - lo;
+    assert_eq!(hrpcable.anchor_box_smallest_extent(), extents.min());
+    // Suspended: anchors within 2 cm of one height on a 6 m x 4 m frame.
+    let mut suspended = hrpcable.clone();
+    for (i, c) in suspended.cables.iter_mut().enumerate() {
+        c.anchor = nalgebra::Vector3::new(
+            if i % 2 == 0 { -3.0 } else { 3.0 },
+            if i % 4 < 2 { -2.0 } else { 2.0 },
+            3.0 + 0.0025 * i as f64,
+        );
+    }
+    assert_eq!(suspended.anchor_box_smallest_extent(), 4.0);
+    // Planar: z is flat by construction.
+    let planar = cdpr_model::presets::planar4();
+    let (lo, hi) = planar.anchor_box();
+    assert_eq!(planar.anchor_box_smallest_extent(), (hi.x - lo.x).min(hi.y - lo.y));
+    // No cables: no scale.
+    let mut empty = planar.clone();
+    empty.cables.clear();
+    assert_eq!(empty.anchor_box_smallest_extent(), f64::INFINITY);
+}
