@@ -466,7 +466,8 @@ fn corpus_robots_run_the_demo_with_both_controllers() {
         .into_iter()
         .filter(|(name, _)| CLOSED_LOOP_CORPUS.iter().any(|file| name.ends_with(file)))
         .collect();
-    assert_eq!(robots.len(), CLOSED_LOOP_CORPUS.len(), "{robots:?}");
+    let names: Vec<&str> = robots.iter().map(|(name, _)| name.as_str()).collect();
+    assert_eq!(robots.len(), CLOSED_LOOP_CORPUS.len(), "{names:?}");
     all_demos_close_the_loop(robots);
 }
 
