@@ -38,7 +38,10 @@
 //!   that come closest to equilibrium (`min |W tau + w|^2`, a box QP). With as many
 //!   cables as degrees of freedom (m = n) the equalities alone fix the tensions: the
 //!   square system `W tau = -w` is solved and the limits are checked (infeasible, with a
-//!   certificate, when the solution leaves them).
+//!   certificate, when the solution leaves them). When the rows of W are dependent (a
+//!   pose where no cable has a moment about some axis), the QP runs on an independent
+//!   set of them, found by a scale-aware test (rows scaled to unit norm first); a
+//!   dropped row the wrench does not satisfy proves infeasibility, with its certificate.
 //! * **Puncture method** (the real-time method of the University of Duisburg-Essen: K.
 //!   Mueller, C. Reichert, T. Bruckmann, "Analysis of a real-time capable cable force
 //!   computation method", Cable-Driven Parallel Robots, Mechanisms and Machine Science
@@ -78,11 +81,11 @@ use alloc::vec::Vec;
 use cdpr_model::{CableAllocator, CableVector, GenericRobot, WrenchMatrix};
 use cdpr_qp::{BoxQp, EqualityQp, QpError, Status, WarmStart};
 use nalgebra::allocator::Allocator;
-use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, SVector, U1};
+use nalgebra::{Const, DMatrix, DefaultAllocator, Dim, Dyn, OMatrix, OVector, SVector, U1};
 
 use crate::error::{KinematicsError, Result, check_finite, check_len};
 use crate::ik::{KinematicModel, cable_geometry};
-use crate::linalg::{Qr, norm, product_to};
+use crate::linalg::{Qr, frobenius_norm, norm, product_to};
 
 /// A tension distribution method (see the module docs for each one's source).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -326,11 +329,18 @@ where
 /// Relative pivot under which W counts as rank deficient.
 const RANK_TOLERANCE: f64 = 1e-10;
 
+/// Singular value of the row-scaled W, relative to its largest, under which the QP method
+/// counts a direction of its rows as dependent, once the QP has found them so. The
+/// eigenvalues of the Gram matrix it is read from resolve about `1e-8` (their square root
+/// of the rounding), so the cut sits above.
+const DEPENDENT_ROWS: f64 = 1e-7;
+
 /// A reusable tension distribution solver for n = `N` degrees of freedom and cables
 /// counted by the nalgebra dimension `M`: [`TensionDistribution<N, M>`] for a fixed m,
 /// [`DynTensionDistribution<N>`] for one known at run time. Construction allocates (QP
 /// storage, polygon buffers); with a fixed m,
-/// [`distribute`](GenericTensionDistribution::distribute) does not.
+/// [`distribute`](GenericTensionDistribution::distribute) does not, except for the QP
+/// method at a pose where W has lost rank (an n x n eigen-decomposition).
 #[derive(Debug, Clone)]
 pub struct GenericTensionDistribution<const N: usize, M: Dim>
 where
@@ -344,6 +354,8 @@ where
     box_qp: BoxQp,
     polygon: Vec<[f64; 2]>,
     clipped: Vec<[f64; 2]>,
+    /// The independent equalities of a rank deficient W (n x m at most).
+    reduced_rows: Vec<f64>,
     qp_solved: bool,
 }
 
@@ -403,6 +415,7 @@ where
             box_qp: BoxQp::new(m),
             polygon: Vec::with_capacity(capacity),
             clipped: Vec::with_capacity(capacity),
+            reduced_rows: Vec::with_capacity(N * m),
             qp_solved: false,
         })
     }
@@ -575,7 +588,7 @@ where
             Ok(sol) => sol,
             Err(QpError::RankDeficient { .. }) => {
                 self.qp_solved = false;
-                return Ok(Raw::with_status(clamp_mid(lo, hi), TdStatus::Singular, 0));
+                return self.qp_dependent_rows(w, wm, lo, hi, &h, &d, &weights, &reference);
             }
             Err(e) => return Err(e.into()),
         };
@@ -594,6 +607,139 @@ where
                     unclamped: None,
                     status: Some(TdStatus::Infeasible),
                     certificate: Some(y),
+                    iterations,
+                })
+            }
+        }
+    }
+
+    /// The QP method when the rows of W are dependent (rank deficient W, as at a pose
+    /// where no cable has a moment about some axis): the equalities are reduced to an
+    /// independent set and the QP is solved on it. The rank test is scale-aware: each row
+    /// of W is first scaled to unit norm (forces and moments about a small platform differ
+    /// by orders of magnitude), and a direction `u` of the scaled rows whose singular value
+    /// is below [`DEPENDENT_ROWS`] of the largest is dropped. The dropped equation
+    /// `u^T W_s tau = u^T b_s` is then either met by every tension in the limits to within
+    /// the residual tolerance, or `u` (scaled back) is a Farkas certificate: `y^T b`
+    /// exceeds `max |y^T W tau|` over the box, no tensions exist. The kept equations are
+    /// `Sigma_r^-1 U_r^T W_s tau = Sigma_r^-1 U_r^T b_s`, orthonormal rows.
+    #[allow(clippy::too_many_arguments)]
+    fn qp_dependent_rows(
+        &mut self,
+        w: &SVector<f64, N>,
+        wm: &WrenchMatrix<N, M>,
+        lo: &CableVector<M>,
+        hi: &CableVector<M>,
+        h: &OMatrix<f64, M, M>,
+        d: &CableVector<M>,
+        weights: &CableVector<M>,
+        reference: &CableVector<M>,
+    ) -> Result<Raw<N, M>> {
+        let m = self.cables.value();
+        let b = -w;
+        let mut scale = SVector::<f64, N>::repeat(1.0);
+        for r in 0..N {
+            let row_norm = norm(&wm.row(r).transpose());
+            if row_norm.is_finite() && row_norm > 0.0 {
+                scale[r] = 1.0 / row_norm;
+            }
+        }
+        let mut scaled = wm.clone();
+        for r in 0..N {
+            for c in 0..m {
+                scaled[(r, c)] *= scale[r];
+            }
+        }
+        let scaled_b = b.component_mul(&scale);
+        // A dynamic n x n matrix: nalgebra's eigen-decomposition needs a dimension it can
+        // subtract from, which a generic const is not. This allocates, on this rare path
+        // only (a pose where W has lost rank).
+        let gram = DMatrix::<f64>::from_fn(N, N, |i, j| {
+            (0..m).map(|c| scaled[(i, c)] * scaled[(j, c)]).sum::<f64>()
+        });
+        let eigen = gram.symmetric_eigen();
+        let largest = eigen.eigenvalues.max();
+        let cut = DEPENDENT_ROWS * DEPENDENT_ROWS * largest;
+        let bound = norm(hi);
+        let tolerance = self.settings.residual_tolerance
+            * (1.0 + norm(&scaled_b) + frobenius_norm(&scaled) * bound);
+        let mut kept = [0usize; N];
+        let mut rank = 0;
+        for k in 0..N {
+            let lambda = eigen.eigenvalues[k];
+            let u = eigen.eigenvectors.column(k);
+            if lambda > cut {
+                kept[rank] = k;
+                rank += 1;
+                continue;
+            }
+            let along: f64 = (0..N).map(|r| u[r] * scaled_b[r]).sum();
+            let sigma = lambda.max(0.0).sqrt();
+            if along.abs() > tolerance + sigma * bound {
+                let certificate =
+                    SVector::<f64, N>::from_fn(|r, _| scale[r] * u[r]) * along.signum();
+                let closest = self.closest_in_limits(w, wm, lo, hi, weights, reference)?;
+                return Ok(Raw {
+                    tensions: closest,
+                    unclamped: None,
+                    status: Some(TdStatus::Infeasible),
+                    certificate: Some(certificate),
+                    iterations: 0,
+                });
+            }
+        }
+        if rank == 0 {
+            return Ok(Raw::with_status(clamp_mid(lo, hi), TdStatus::Singular, 0));
+        }
+        // Column-major rank x m rows, in the buffer sized at construction.
+        self.reduced_rows.clear();
+        self.reduced_rows.resize(rank * m, 0.0);
+        let mut reduced_b = [0.0; N];
+        for (i, &k) in kept[..rank].iter().enumerate() {
+            let u = eigen.eigenvectors.column(k);
+            let sigma = eigen.eigenvalues[k].sqrt();
+            for c in 0..m {
+                let dot: f64 = (0..N).map(|r| u[r] * scaled[(r, c)]).sum();
+                self.reduced_rows[c * rank + i] = dot / sigma;
+            }
+            reduced_b[i] = (0..N).map(|r| u[r] * scaled_b[r]).sum::<f64>() / sigma;
+        }
+        let sol = match self.qp.solve(
+            h.as_slice(),
+            d.as_slice(),
+            &self.reduced_rows,
+            &reduced_b[..rank],
+            lo.as_slice(),
+            hi.as_slice(),
+            WarmStart::Cold,
+        ) {
+            Ok(sol) => sol,
+            Err(QpError::RankDeficient { .. }) => {
+                return Ok(Raw::with_status(clamp_mid(lo, hi), TdStatus::Singular, 0));
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let iterations = sol.iterations();
+        let x = CableVector::<M>::from_column_slice_generic(self.cables, U1, sol.x());
+        match sol.status() {
+            Status::Optimal => Ok(Raw::new(x, iterations)),
+            Status::MaxIterations => Ok(Raw::with_status(x, TdStatus::MaxIterations, iterations)),
+            Status::Infeasible => {
+                // y = D U_r Sigma_r^-1 y_r: W^T y = A_r^T y_r and b^T y = b_r^T y_r.
+                let mut y = SVector::<f64, N>::zeros();
+                for (i, &k) in kept[..rank].iter().enumerate() {
+                    let sigma = eigen.eigenvalues[k].sqrt();
+                    let u = eigen.eigenvectors.column(k);
+                    y +=
+                        SVector::<f64, N>::from_fn(|r, _| u[r]) * (sol.eq_multipliers()[i] / sigma);
+                }
+                let certificate = y.component_mul(&scale);
+                let closest = self.closest_in_limits(w, wm, lo, hi, weights, reference)?;
+                Ok(Raw {
+                    tensions: closest,
+                    unclamped: None,
+                    status: Some(TdStatus::Infeasible),
+                    certificate: Some(certificate),
                     iterations,
                 })
             }

@@ -552,14 +552,22 @@ fn bad_input_is_an_error() {
         td.distribute(&w, &wm, &lo, &SVector::repeat(400.0)).unwrap_err(),
         KinematicsError::InvalidParameter { field: "weights", .. }
     ));
-    // A rank-deficient W is an answer (singular), not an error.
+    // A rank-deficient W is an answer, not an error: singular for the closed forms; the QP
+    // (issue 16) drops the dependent row, which gravity (no moment about z) satisfies,
+    // and finds the tensions of the other five rows.
     let mut flat = wm;
     flat.row_mut(5).fill(0.0);
+    assert_eq!(w[5], 0.0);
     for method in TdMethod::ALL {
         let mut td = TensionDistribution::<6, 8>::new(method).unwrap();
         let r = td.distribute(&w, &flat, &lo, &SVector::repeat(400.0)).unwrap();
-        assert_eq!(r.status, TdStatus::Singular, "{method}");
-        assert!(!r.feasible);
+        if method == TdMethod::Qp {
+            assert_eq!(r.status, TdStatus::Feasible, "{r:?}");
+            assert!(r.feasible && r.residual < 1e-9, "{r:?}");
+        } else {
+            assert_eq!(r.status, TdStatus::Singular, "{method}");
+            assert!(!r.feasible);
+        }
     }
 }
 
@@ -714,4 +722,130 @@ fn external_wrench_takes_six_components_or_n() {
         external_wrench(&spatial, &[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]),
         Err(KinematicsError::NonFinite { field: "wrench", index: 1, .. })
     ));
+}
+
+/// A 1 m cube frame, 8 crossed cables, a 5 cm, 0.3 kg platform (issue 16): at the centre no
+/// cable has a moment about y, so W has rank 5 (its moment-y row is zero) while the forces
+/// and the other moments, 20 times smaller than the forces, are all there.
+fn small_platform() -> (Robot<6, 8>, SVector<f64, 6>) {
+    use cdpr_model::{Cable, CableProperties, MotionPattern, Platform, RobotModel, Winch};
+    use nalgebra::{Matrix3, Vector3};
+    let mut cables = Vec::new();
+    for (z, side) in [(1.0, 1.0), (0.0, -1.0)] {
+        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let anchor = Vector3::new(sx * 0.5, sy * 0.5, z);
+            let attachment = Vector3::new(sx * 0.025, -sy * 0.025, side * 0.025);
+            cables.push(Cable::new(anchor, attachment, 5.0, 100.0));
+        }
+    }
+    let inertia = 0.3 * 0.05 * 0.05 / 6.0;
+    let model = RobotModel {
+        name: "small platform".into(),
+        motion_pattern: MotionPattern::Spatial,
+        cables,
+        winch: Winch::default(),
+        cable_properties: CableProperties::default(),
+        platform: Platform {
+            mass: 0.3,
+            com: Vector3::zeros(),
+            inertia: Matrix3::from_diagonal(&Vector3::repeat(inertia)),
+            shape: None,
+        },
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        defaulted: Vec::new(),
+    };
+    (Robot::new(model).unwrap(), SVector::<f64, 6>::new(0.0, 0.0, 0.5, 0.0, 0.0, 0.0))
+}
+
+/// The oracle for the small platform: the QP on the five nonzero rows of W as they are,
+/// straight to cdpr-qp (no scaling, no reduction).
+fn five_row_qp(
+    wm: &W68,
+    w: &SVector<f64, 6>,
+    lo: &SVector<f64, 8>,
+    hi: &SVector<f64, 8>,
+) -> SVector<f64, 8> {
+    let rows = [0usize, 1, 2, 3, 5];
+    let a: Vec<f64> = (0..8).flat_map(|c| rows.iter().map(move |&r| wm[(r, c)])).collect();
+    let b: Vec<f64> = rows.iter().map(|&r| -w[r]).collect();
+    let mid = (lo + hi) * 0.5;
+    let h = SMatrix::<f64, 8, 8>::identity();
+    let d = -mid;
+    let mut qp = cdpr_qp::EqualityQp::new(8, 5);
+    let sol = qp
+        .solve(
+            h.as_slice(),
+            d.as_slice(),
+            &a,
+            &b,
+            lo.as_slice(),
+            hi.as_slice(),
+            cdpr_qp::WarmStart::Cold,
+        )
+        .unwrap();
+    assert_eq!(sol.status(), cdpr_qp::Status::Optimal);
+    SVector::from_column_slice(sol.x())
+}
+
+/// Issue 16: the QP method found "singular" on the small platform, although W's rank
+/// deficiency there is harmless (gravity has no moment about y). It now removes the
+/// dependent row and finds the tensions, checked against the pseudo-inverse closed form
+/// (an SVD, when the middle solution is within the limits) and against the QP on the five
+/// independent rows (when limits bind).
+#[test]
+fn the_qp_finds_the_tensions_when_w_has_dependent_rows() {
+    let (robot, x) = small_platform();
+    let wm = wrench_matrix(&robot, KinematicModel::Point, &x).unwrap();
+    assert!((0..8).all(|c| wm[(4, c)].abs() < 1e-15), "no moment about y: {wm}");
+    let sv = wm.singular_values();
+    assert!(sv.min() < 1e-15 * sv.max(), "rank 5: {sv}");
+    let mut td = TensionDistribution::<6, 8>::new(TdMethod::Qp).unwrap();
+
+    // Gravity, limits 5..100 N: the middle solution tau_m - W^+ (w + W tau_m) holds.
+    let g = robot.gravity_wrench(&x);
+    let (lo, hi) = (*robot.tension_min(), *robot.tension_max());
+    let r = td.distribute(&g, &wm, &lo, &hi).unwrap();
+    assert_eq!(r.status, TdStatus::Feasible, "{r:?}");
+    let mid = (lo + hi) * 0.5;
+    let pinv = wm.pseudo_inverse(1e-12).unwrap();
+    let closed = mid - pinv * (g + wm * mid);
+    assert!(violation(&closed, &lo, &hi) == 0.0);
+    assert!((r.tensions - closed).amax() < 1e-9, "{} against {closed}", r.tensions);
+    assert!(r.residual < 1e-12, "{}", r.residual);
+
+    // A push along x and a twist about z with tight limits: some tensions at a limit.
+    let w = g + SVector::<f64, 6>::new(4.0, -1.0, 0.0, 0.02, 0.0, 0.05);
+    let (lo, hi) = (SVector::repeat(2.0), SVector::repeat(6.0));
+    let r = td.distribute(&w, &wm, &lo, &hi).unwrap();
+    assert_eq!(r.status, TdStatus::Feasible, "{r:?}");
+    let oracle = five_row_qp(&wm, &w, &lo, &hi);
+    assert!((0..8).any(|i| oracle[i] == lo[i] || oracle[i] == hi[i]), "a limit binds: {oracle}");
+    assert!((r.tensions - oracle).amax() < 1e-9, "{} against {oracle}", r.tensions);
+
+    // The same problem with the moment rows scaled by 1e-4 (moments in N m against forces
+    // in N about a platform in decimetres): the same tensions.
+    let scaled_rows =
+        SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([1.0, 1.0, 1.0, 1e-4, 1e-4, 1e-4]));
+    let r = td.distribute(&(scaled_rows * w), &(scaled_rows * wm), &lo, &hi).unwrap();
+    assert_eq!(r.status, TdStatus::Feasible, "{r:?}");
+    assert!((r.tensions - oracle).amax() < 1e-9, "{} against {oracle}", r.tensions);
+}
+
+/// A moment about y, which no cable of the small platform can make: infeasible, and the
+/// certificate proves it (`y^T (-w)` beyond the largest `y^T W tau` over the box,
+/// computed here cable by cable).
+#[test]
+fn a_wrench_outside_the_range_of_w_is_infeasible_with_a_certificate() {
+    let (robot, x) = small_platform();
+    let wm = wrench_matrix(&robot, KinematicModel::Point, &x).unwrap();
+    let (lo, hi) = (*robot.tension_min(), *robot.tension_max());
+    let w = robot.gravity_wrench(&x) + SVector::<f64, 6>::new(0.0, 0.0, 0.0, 0.0, 0.1, 0.0);
+    let mut td = TensionDistribution::<6, 8>::new(TdMethod::Qp).unwrap();
+    let r = td.distribute(&w, &wm, &lo, &hi).unwrap();
+    assert_eq!(r.status, TdStatus::Infeasible, "{r:?}");
+    assert!(!r.feasible);
+    let y = r.certificate.expect("a Farkas certificate");
+    let c = wm.transpose() * y;
+    let best: f64 = (0..8).map(|i| (c[i] * lo[i]).max(c[i] * hi[i])).sum();
+    assert!(y.dot(&(-w)) > best + 1e-6 * y.norm(), "{} <= {best}", y.dot(&(-w)));
 }

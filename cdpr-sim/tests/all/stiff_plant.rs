@@ -7,7 +7,7 @@ use cdpr_hw::{ConstantTensions, RunnerSettings};
 use cdpr_model::{Cable, CableProperties, MotionPattern, Platform, Robot, RobotModel, Winch};
 use cdpr_sim::{
     DivergedQuantity, Payload, PlantEvent, PlantSettings, SimError, SimPlant, SimulationSettings,
-    Timing, simulate, stable_step_bound,
+    Timing, resting_tensions, simulate, stable_step_bound,
 };
 use nalgebra::{Matrix3, SVector, Vector3};
 
@@ -44,22 +44,22 @@ pub fn stiff_start() -> X {
     X::new(0.0, 0.0, 0.5, 0.0, 0.0, 0.0)
 }
 
-/// Tensions that hold the stiff robot at its start: 20 N of pretension plus the
-/// least-norm correction `W^+ (-g - W 20)` (the exact tension distribution is another part
-/// of issue 16), checked positive and balancing.
+/// The tensions that hold the stiff robot at its start: the exact tension distribution
+/// (`resting_tensions`, which the plant also takes by default). W has rank 5 there (no
+/// cable has a moment about y) and the QP method used to call it singular (issue 16);
+/// checked positive and balancing.
 pub fn stiff_tensions(model: &RobotModel) -> T {
     let robot = Robot::<6, 8>::new(model.clone()).unwrap();
+    let tau = resting_tensions(&robot, &stiff_start()).unwrap();
     let w = robot.wrench_matrix(&stiff_start());
     let g = robot.gravity_wrench(&stiff_start());
-    let pre = T::repeat(20.0);
-    let tau = pre + w.pseudo_inverse(1e-12).unwrap() * (-g - w * pre);
     assert!(tau.min() > 5.0 && (w * tau + g).norm() < 1e-9, "{tau:?}");
     tau
 }
 
+/// The stiff robot at its start, with the plant's own start tensions.
 fn stiff_settings(model: RobotModel) -> PlantSettings<6, 8> {
-    let tau = stiff_tensions(&model);
-    PlantSettings::new(model, stiff_start()).start_tensions(tau)
+    PlantSettings::new(model, stiff_start())
 }
 
 #[test]
