@@ -44,6 +44,21 @@
 //!   time `|q'_f| / a_qs` for all the other winches, so that every cable reaches rest at
 //!   the same instant and the platform decelerates along its motion.
 //!
+//! # Inside the workspace
+//!
+//! A stop is only safe if it ends where the platform can rest: at the model's
+//! deceleration a fast platform may travel metres. On HRPCable with limits 65.8..200 N,
+//! tripped at 2.07 m/s on the way to a corner, `a` = 0.52 m/s^2 gave a stop of 4 s and
+//! 4.1 m, while the static workspace ended 0.7 m along the motion; the ramp's winches drove
+//! the platform out of it and the cables to 2 kN (100 kN without the plant's divergence
+//! check). So at the trip ([`SafeStop::begin`]) the stop path `x_0 + xdot_0 sigma` is
+//! checked for static equilibrium within the limits, by the exact tension distribution
+//! (QP), at 16 poses up to its end and then by bisection to the edge. When the stop at
+//! `a` would pass the edge, at `sigma_e`, the deceleration becomes the one that ends the
+//! stop half way to it, `|t_0| / sigma_e`, at most the largest the tensions can make at
+//! the trip along the motion within the stop band `[tau_min / 2, 1.25 tau_max]`
+//! (bisection), and never less than `a`. A stop that stays inside keeps `a`.
+//!
 //! The supervisor keeps watching the stop (the runner calls
 //! [`crate::Supervisor::escalate`]) and the drives are disabled when it fails.
 
@@ -168,6 +183,9 @@ pub struct SafeStop<const N: usize, const M: usize> {
     kp: f64,
     kd: f64,
     td: TensionDistribution<N, M>,
+    /// The exact tension distribution, for the static workspace along the stop path and
+    /// the deceleration the tensions can make (`None` when the robot has too few cables).
+    exact: Option<TensionDistribution<N, M>>,
     active: Option<Active<N, M>>,
 }
 
@@ -205,6 +223,7 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
             kp: bandwidth * bandwidth,
             kd: 2.0 * bandwidth,
             td,
+            exact: TensionDistribution::new(TdMethod::Qp).ok(),
             active: None,
         })
     }
@@ -297,8 +316,13 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
             1.0
         };
         let speed = twist.norm();
-        let duration = if speed.is_finite() { speed / a } else { 0.0 };
         let pose_rate = robot.pose_rate(pose, twist).unwrap_or(*twist);
+        let a = if speed.is_finite() && speed > 0.0 {
+            self.deceleration_within_workspace(robot, pose, twist, &pose_rate, a)
+        } else {
+            a
+        };
+        let duration = if speed.is_finite() { speed / a } else { 0.0 };
         self.active = Some(Active {
             mode,
             start: time,
@@ -308,6 +332,78 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
             twist: *twist,
             motor_commands: motor_commands.map(|v| if v.is_finite() { v } else { 0.0 }),
         });
+    }
+
+    /// The deceleration of a stop from `(pose, twist)` (module docs, "Inside the
+    /// workspace"): `base`, unless the stop path at `base` leaves the static workspace;
+    /// then the deceleration that ends the stop half way to its edge, at most the largest
+    /// the tensions can make at the trip within the supervisor's stop band
+    /// `[tau_min / 2, 1.25 tau_max]`, and never below `base`.
+    fn deceleration_within_workspace(
+        &mut self,
+        robot: &Robot<N, M>,
+        pose: &SVector<f64, N>,
+        twist: &SVector<f64, N>,
+        pose_rate: &SVector<f64, N>,
+        base: f64,
+    ) -> f64 {
+        let Some(exact) = self.exact.as_mut() else { return base };
+        let (lo, hi) = (robot.tension_min(), robot.tension_max());
+        let speed = twist.norm();
+        // At rest at the path parameter sigma (s): the pose `pose + pose_rate sigma`; the
+        // stop at deceleration `a` ends at sigma = speed / (2 a).
+        let mut holds = |sigma: f64| {
+            let p = pose + pose_rate * sigma;
+            let w = robot.wrench_matrix(&p);
+            let g = robot.gravity_wrench(&p);
+            w.iter().chain(g.iter()).all(|v| v.is_finite())
+                && exact.distribute(&g, &w, lo, hi).is_ok_and(|r| r.feasible)
+        };
+        if !holds(0.0) {
+            return base;
+        }
+        let end = speed / (2.0 * base);
+        const SAMPLES: usize = 16;
+        let Some(first_out) = (1..=SAMPLES).find(|&k| !holds(end * k as f64 / SAMPLES as f64))
+        else {
+            return base;
+        };
+        // The edge between the last pose that holds and the first that does not.
+        let (mut inside, mut outside) = (
+            end * (first_out - 1) as f64 / SAMPLES as f64,
+            end * first_out as f64 / SAMPLES as f64,
+        );
+        for _ in 0..20 {
+            let mid = 0.5 * (inside + outside);
+            if holds(mid) {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        let wanted = speed / inside.max(f64::MIN_POSITIVE);
+        // What the tensions can make at the trip, along the motion, within the stop band.
+        let dynamics = robot.dynamics(pose, twist);
+        let w = robot.wrench_matrix(pose);
+        let (band_lo, band_hi) = (lo * 0.5, hi * 1.25);
+        let direction = twist / speed;
+        let mut makes = |a: f64| {
+            let requested = dynamics.mass * (-direction * a) + dynamics.coriolis - dynamics.gravity;
+            exact.distribute(&(-requested), &w, &band_lo, &band_hi).is_ok_and(|r| r.feasible)
+        };
+        if makes(wanted) {
+            return wanted.max(base);
+        }
+        let (mut can, mut cannot) = (base, wanted);
+        for _ in 0..20 {
+            let mid = 0.5 * (can + cannot);
+            if makes(mid) {
+                can = mid;
+            } else {
+                cannot = mid;
+            }
+        }
+        can.max(base)
     }
 
     /// Switches a controlled stop to the coordinated ramp (its sensors failed), from the
@@ -512,6 +608,51 @@ mod tests {
         // A slow loop rate caps it: a hundredth of 100 Hz in rad/s.
         let capped = stop_bandwidth(&robot, &home, 100.0);
         assert!((capped - 2.0 * core::f64::consts::PI).abs() < 1e-12);
+    }
+
+    /// Issue 16: HRPCable with limits 65.8..200 N, tripped at 2.07 m/s on the way to a
+    /// corner. At the model's deceleration (0.52 m/s^2) the stop would run 4.1 m along the
+    /// motion, far out of the static workspace, which ends 0.7 m along it; the stop now
+    /// ends half way to that edge. The workspace is checked by the barycentric method
+    /// (the area centroid of the solution polygon), another algorithm than the QP the stop
+    /// uses.
+    #[test]
+    fn a_stop_that_would_leave_the_static_workspace_ends_half_way_to_its_edge() {
+        let mut model = cdpr_model::presets::hrpcable();
+        model.set_tension_limits(65.76118219048317, 200.0);
+        let robot = Robot::<6, 8>::new(model).unwrap();
+        let home = SVector::from([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+        let pose = SVector::from([-0.16166, -0.21200, 0.84919, -1.167e-3, 1.792e-3, 7.03e-4]);
+        let twist = SVector::from([-1.09187, -1.43687, -1.01002, -0.05355, 0.07722, 0.03634]);
+        let mut stop = SafeStop::<6, 8>::new(SafeStopSettings::default(), 1e3).unwrap();
+        stop.prepare(&robot, &home);
+        let base = stop.deceleration();
+        assert!((base - 0.5234).abs() < 1e-4, "{base}");
+
+        let mut oracle = TensionDistribution::<6, 8>::new(TdMethod::Barycentric).unwrap();
+        let mut holds = |p: &SVector<f64, 6>| {
+            let (w, g) = (robot.wrench_matrix(p), robot.gravity_wrench(p));
+            oracle.distribute(&g, &w, robot.tension_min(), robot.tension_max()).unwrap().feasible
+        };
+        let rate = robot.pose_rate(&pose, &twist).unwrap();
+        let speed = twist.norm();
+        assert!(holds(&pose));
+        assert!(!holds(&(pose + rate * (speed / (2.0 * base)))), "the old stop ends outside");
+
+        stop.begin(&robot, StopMode::Ramp, 0.0, &pose, &twist, &SVector::zeros());
+        let a = speed / stop.duration().unwrap();
+        let end = stop.reference(10.0).unwrap().pose;
+        assert!((end - (pose + rate * (speed / (2.0 * a)))).norm() < 1e-12);
+        // Half way: the end holds, and the edge lies at twice the stop's distance.
+        assert!(holds(&end), "the stop ends inside, a = {a}");
+        assert!(holds(&(pose + (end - pose) * 1.99)));
+        assert!(!holds(&(pose + (end - pose) * 2.01)));
+        assert!((5.0..7.0).contains(&a), "{a}");
+
+        // A slow stop that stays well inside keeps the model's deceleration.
+        let slow = twist * (0.1 / speed);
+        stop.begin(&robot, StopMode::Ramp, 0.0, &pose, &slow, &SVector::zeros());
+        assert_eq!(stop.duration().unwrap(), slow.norm() / base);
     }
 
     /// The standstill speed: `v sqrt(k m)` at it is a twentieth of the tension range.

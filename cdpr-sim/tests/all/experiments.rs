@@ -206,15 +206,10 @@ proptest! {
     ) {
         let scenario = short_scenario([x, y, z], (tau_min, tau_max));
         let options = ExperimentSettings::default().seed(seed);
-        let (r, summary) = match run_fixed::<6, 8>(&presets::hrpcable(), &scenario, ControllerKind::Mpc, &options) {
-            Ok(run) => run,
-            // Issue 16: the plant now stops when a true tension passes ten times the limit.
-            // Some targets trip the supervisor and the safe state then over-tensions the
-            // cables (up to 100 kN, see `stiff_plant::the_safe_state_after_a_trip_holds_the_tensions`):
-            // that run ends with the divergence, after the trip, beyond this property.
-            Err(cdpr_sim::SimError::Diverged { trip: Some(_), .. }) => return Ok(()),
-            Err(e) => panic!("{e}"),
-        };
+        // Issue 16: the plant stops the run when a true tension passes ten times the
+        // limit; no run may, the safe stop after a trip included.
+        let (r, summary) = run_fixed::<6, 8>(&presets::hrpcable(), &scenario, ControllerKind::Mpc, &options)
+            .unwrap_or_else(|e| panic!("{e}"));
         for rec in &summary.records {
             for &t in rec.commanded_tensions.iter() {
                 prop_assert!((tau_min - 1e-9..=tau_max + 1e-9).contains(&t), "tension {} at {} s", t, rec.time);

@@ -265,13 +265,15 @@ fn constant() -> ConstantTensions<6, 8> {
 }
 
 /// Found by the divergence check (issue 16): on HRPCable with limits 65.8..200 N and a
-/// target low in a corner, the MPC trips the supervisor at 0.54 s on an out-of-range
-/// tension; in the safe state that follows, the true tensions climb to 100 kN by 1.5 s
-/// (500 times the limit) while the platform bounces between 0.22 and 0.58 m. The run used
-/// to end normally, reporting those tensions; it now stops with the divergence. The safe
-/// stop and the supervisor are another part of issue 16.
+/// target low in a corner (outside the static workspace), the MPC trips the supervisor at
+/// 0.54 s on an out-of-range tension, at 2.07 m/s. The coordinated ramp that follows used
+/// the model's deceleration, 0.52 m/s^2: a stop of 3.96 s and 4.1 m along the motion,
+/// while the static workspace ends 0.7 m along it. The winches drove the platform out of
+/// it and the true tensions climbed to 2 kN by 1.22 s (100 kN before the divergence
+/// check). The stop now ends half way to the workspace's edge (6 m/s^2 here): the true
+/// tensions stay below 600 N. What remains above the limits is the internal force the
+/// ramp gathers without tension feedback (the readings are not trusted after this trip).
 #[test]
-#[ignore = "issue 16: the safe state after this trip over-tensions the cables (supervisor / safe-stop part)"]
 fn the_safe_state_after_a_trip_holds_the_tensions() {
     use cdpr_sim::experiments::{ControllerKind, ExperimentSettings, run_fixed};
     let scenario = cdpr_sim::Scenario {
@@ -292,7 +294,17 @@ fn the_safe_state_after_a_trip_holds_the_tensions() {
     };
     let options = ExperimentSettings::default().seed(0);
     let run = run_fixed::<6, 8>(&model(), &scenario, ControllerKind::Mpc, &options);
-    let (_, summary) = run.unwrap();
-    let highest = summary.records.iter().map(|r| r.true_tensions.max()).fold(0.0, f64::max);
+    let (_, summary) = run.unwrap_or_else(|e| panic!("{e}"));
+    let trip = summary.trip.expect("the MPC trips on the way to the corner");
+    let after = summary.records.iter().filter(|r| r.time >= trip.time);
+    let (lowest, highest) = after
+        .flat_map(|r| r.true_tensions.iter().copied())
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let end = summary.records.last().unwrap();
+    println!(
+        "trip {trip:?}; true tensions after it {lowest:.1}..{highest:.1} N; at the end {:.3?} m, {:.1?} N",
+        end.true_pose.fixed_rows::<3>(0).as_slice(),
+        end.true_tensions.as_slice()
+    );
     assert!(highest <= 2000.0, "true tensions up to {highest} N");
 }
