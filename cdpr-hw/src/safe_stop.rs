@@ -57,7 +57,10 @@
 //! `a` would pass the edge, at `sigma_e`, the deceleration becomes the one that ends the
 //! stop half way to it, `|t_0| / sigma_e`, at most the largest the tensions can make at
 //! the trip along the motion within the stop band `[tau_min / 2, 1.25 tau_max]`
-//! (bisection), and never less than `a`. A stop that stays inside keeps `a`.
+//! (bisection), and never less than `a`. A stop that stays inside keeps `a`. A trip
+//! that comes already outside (on the way out) leaves no pose ahead to rest at: that stop
+//! is as short as the cables take without a hard stop, two periods of their slowest
+//! elastic mode ([`slowest_elastic_mode`]; 92 ms on HRPCable), or `|t_0| / a` if shorter.
 //!
 //! The supervisor keeps watching the stop (the runner calls
 //! [`crate::Supervisor::escalate`]) and the drives are disabled when it fails.
@@ -182,6 +185,8 @@ pub struct SafeStop<const N: usize, const M: usize> {
     drive_quick_stop: f64,
     kp: f64,
     kd: f64,
+    /// The shortest stop (s): two periods of the slowest elastic mode (module docs).
+    shortest_stop: f64,
     td: TensionDistribution<N, M>,
     /// The exact tension distribution, for the static workspace along the stop path and
     /// the deceleration the tensions can make (`None` when the robot has too few cables).
@@ -222,6 +227,7 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
             drive_quick_stop: settings.drive_quick_stop_deceleration.unwrap_or(f64::NAN),
             kp: bandwidth * bandwidth,
             kd: 2.0 * bandwidth,
+            shortest_stop: f64::NAN,
             td,
             exact: TensionDistribution::new(TdMethod::Qp).ok(),
             active: None,
@@ -242,6 +248,8 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
         if self.settings.standstill_speed.is_none() {
             self.standstill_speed = standstill_speed(robot, home);
         }
+        self.shortest_stop = slowest_elastic_mode(robot, home)
+            .map_or(f64::NAN, |omega| 2.0 * 2.0 * core::f64::consts::PI / omega);
         if self.settings.drive_quick_stop_deceleration.is_none() {
             self.drive_quick_stop = drive_quick_stop_deceleration(robot, home);
         }
@@ -359,29 +367,40 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
             w.iter().chain(g.iter()).all(|v| v.is_finite())
                 && exact.distribute(&g, &w, lo, hi).is_ok_and(|r| r.feasible)
         };
+        // Already outside (the trip came on the way out): no pose ahead can hold the
+        // platform, so the stop is as short as the cables take without a hard stop, two
+        // periods of their slowest mode. Otherwise half way to the edge, when the stop at
+        // `base` would pass it.
         if !holds(0.0) {
-            return base;
-        }
-        let end = speed / (2.0 * base);
-        const SAMPLES: usize = 16;
-        let Some(first_out) = (1..=SAMPLES).find(|&k| !holds(end * k as f64 / SAMPLES as f64))
-        else {
-            return base;
-        };
-        // The edge between the last pose that holds and the first that does not.
-        let (mut inside, mut outside) = (
-            end * (first_out - 1) as f64 / SAMPLES as f64,
-            end * first_out as f64 / SAMPLES as f64,
-        );
-        for _ in 0..20 {
-            let mid = 0.5 * (inside + outside);
-            if holds(mid) {
-                inside = mid;
+            let shortest = self.shortest_stop;
+            return if shortest.is_finite() && shortest > 0.0 {
+                (speed / shortest).max(base)
             } else {
-                outside = mid;
-            }
+                base
+            };
         }
-        let wanted = speed / inside.max(f64::MIN_POSITIVE);
+        let wanted = {
+            let end = speed / (2.0 * base);
+            const SAMPLES: usize = 16;
+            let Some(first_out) = (1..=SAMPLES).find(|&k| !holds(end * k as f64 / SAMPLES as f64))
+            else {
+                return base;
+            };
+            // The edge between the last pose that holds and the first that does not.
+            let (mut inside, mut outside) = (
+                end * (first_out - 1) as f64 / SAMPLES as f64,
+                end * first_out as f64 / SAMPLES as f64,
+            );
+            for _ in 0..20 {
+                let mid = 0.5 * (inside + outside);
+                if holds(mid) {
+                    inside = mid;
+                } else {
+                    outside = mid;
+                }
+            }
+            speed / inside.max(f64::MIN_POSITIVE)
+        };
         // What the tensions can make at the trip, along the motion, within the stop band.
         let dynamics = robot.dynamics(pose, twist);
         let w = robot.wrench_matrix(pose);
@@ -394,7 +413,23 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
         if makes(wanted) {
             return wanted.max(base);
         }
+        if !makes(base) {
+            return base;
+        }
+        // The largest deceleration up to `wanted` the band allows: doubling, then bisection.
         let (mut can, mut cannot) = (base, wanted);
+        for _ in 0..20 {
+            let next = 2.0 * can;
+            if next >= cannot {
+                break;
+            }
+            if makes(next) {
+                can = next;
+            } else {
+                cannot = next;
+                break;
+            }
+        }
         for _ in 0..20 {
             let mid = 0.5 * (can + cannot);
             if makes(mid) {
@@ -520,6 +555,19 @@ pub fn stop_bandwidth<const N: usize, const M: usize>(
     loop_rate: f64,
 ) -> f64 {
     let loop_limit = 2.0 * core::f64::consts::PI * loop_rate / 100.0;
+    match slowest_elastic_mode(robot, pose) {
+        Some(omega) => (omega / 10.0).min(loop_limit),
+        None => loop_limit,
+    }
+}
+
+/// The slowest elastic mode of the platform on its cables at `pose` (rad/s, module docs):
+/// `sqrt(lambda_min(M^-1 K))`, `K = W diag(EA / l_i) W^T`; `None` when the model cannot
+/// be evaluated there or the robot is not stiff in every direction.
+pub fn slowest_elastic_mode<const N: usize, const M: usize>(
+    robot: &Robot<N, M>,
+    pose: &SVector<f64, N>,
+) -> Option<f64> {
     let w = robot.wrench_matrix(pose);
     let lengths = robot.lengths(pose);
     let ea = robot.model().cable_properties.axial_stiffness;
@@ -529,7 +577,7 @@ pub fn stop_bandwidth<const N: usize, const M: usize>(
     let mass = robot.mass_matrix(pose);
     let mass = DMatrix::<f64>::from_fn(N, N, |r, c| mass[(r, c)]);
     if !(stiffness.iter().chain(mass.iter()).all(|v| v.is_finite())) {
-        return loop_limit;
+        return None;
     }
     // lambda(M^-1 K) = lambda(L^-1 K L^-T) with M = L L^T, a symmetric problem.
     let slowest = mass.cholesky().and_then(|chol| {
@@ -538,13 +586,8 @@ pub fn stop_bandwidth<const N: usize, const M: usize>(
         let reduced = &linv * stiffness * linv.transpose();
         let reduced = (&reduced + reduced.transpose()) * 0.5;
         Some(reduced.symmetric_eigenvalues().min())
-    });
-    match slowest {
-        Some(lambda) if lambda.is_finite() && lambda > 0.0 => {
-            (lambda.sqrt() / 10.0).min(loop_limit)
-        }
-        _ => loop_limit,
-    }
+    })?;
+    (slowest.is_finite() && slowest > 0.0).then(|| slowest.sqrt())
 }
 
 /// The motor speed at `pose` below which an axis is at rest (rad/s, module docs): a cable
@@ -653,6 +696,31 @@ mod tests {
         let slow = twist * (0.1 / speed);
         stop.begin(&robot, StopMode::Ramp, 0.0, &pose, &slow, &SVector::zeros());
         assert_eq!(stop.duration().unwrap(), slow.norm() / base);
+    }
+
+    /// Issue 16, the proptest's second saved case: limits 82.7..286.7 N, a trip at
+    /// 2.1 m/s already outside the static workspace (checked by the barycentric method):
+    /// the stop takes two periods of the slowest elastic mode (21.8 Hz), 92 ms.
+    #[test]
+    fn a_stop_that_starts_outside_the_static_workspace_is_two_elastic_periods_long() {
+        let mut model = cdpr_model::presets::hrpcable();
+        model.set_tension_limits(82.67529098273144, 286.7120666149954);
+        let robot = Robot::<6, 8>::new(model).unwrap();
+        let home = SVector::from([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+        let pose = SVector::from([-0.001359, -1.209556, 0.404033, 0.005717, -0.001034, 3.1e-5]);
+        let twist = SVector::from([0.06452, -1.87952, -1.01229, 0.08344, 0.02608, 0.03351]);
+        let mut oracle = TensionDistribution::<6, 8>::new(TdMethod::Barycentric).unwrap();
+        let (w, g) = (robot.wrench_matrix(&pose), robot.gravity_wrench(&pose));
+        let r = oracle.distribute(&g, &w, robot.tension_min(), robot.tension_max()).unwrap();
+        assert!(!r.feasible, "outside: {r:?}");
+
+        let mut stop = SafeStop::<6, 8>::new(SafeStopSettings::default(), 1e3).unwrap();
+        stop.prepare(&robot, &home);
+        stop.begin(&robot, StopMode::Ramp, 0.0, &pose, &twist, &SVector::zeros());
+        let mode = slowest_elastic_mode(&robot, &home).unwrap();
+        assert!((mode / (2.0 * core::f64::consts::PI) - 21.8).abs() < 0.1, "{mode}");
+        let periods = 2.0 * 2.0 * core::f64::consts::PI / mode;
+        assert!((stop.duration().unwrap() - periods).abs() < 1e-12, "{:?}", stop.duration());
     }
 
     /// The standstill speed: `v sqrt(k m)` at it is a twentieth of the tension range.
