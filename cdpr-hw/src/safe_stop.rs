@@ -58,9 +58,13 @@
 //! stop half way to it, `|t_0| / sigma_e`, at most the largest the tensions can make at
 //! the trip along the motion within the stop band `[tau_min / 2, 1.25 tau_max]`
 //! (bisection), and never less than `a`. A stop that stays inside keeps `a`. A trip
-//! that comes already outside (on the way out) leaves no pose ahead to rest at: that stop
-//! is as short as the cables take without a hard stop, two periods of their slowest
-//! elastic mode ([`slowest_elastic_mode`]; 92 ms on HRPCable), or `|t_0| / a` if shorter.
+//! that comes already outside (on the way out) leaves no pose ahead to rest at: a ramp,
+//! whose winches would drive the platform further out, is then as short as the cables
+//! take without a hard stop, two periods of their slowest elastic mode
+//! ([`slowest_elastic_mode`]; 92 ms on HRPCable), or `|t_0| / a` if shorter. A controlled
+//! stop keeps `a` there: its tension distribution stays within the limits, and a 92 ms
+//! controlled stop of the reduced-limits baseline (a following-error trip) slackened a
+//! cable and reached 417 N where `a` stays within 41..330 N.
 //!
 //! The supervisor keeps watching the stop (the runner calls
 //! [`crate::Supervisor::escalate`]) and the drives are disabled when it fails.
@@ -326,7 +330,7 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
         let speed = twist.norm();
         let pose_rate = robot.pose_rate(pose, twist).unwrap_or(*twist);
         let a = if speed.is_finite() && speed > 0.0 {
-            self.deceleration_within_workspace(robot, pose, twist, &pose_rate, a)
+            self.deceleration_within_workspace(robot, mode, pose, twist, &pose_rate, a)
         } else {
             a
         };
@@ -342,14 +346,16 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
         });
     }
 
-    /// The deceleration of a stop from `(pose, twist)` (module docs, "Inside the
-    /// workspace"): `base`, unless the stop path at `base` leaves the static workspace;
-    /// then the deceleration that ends the stop half way to its edge, at most the largest
-    /// the tensions can make at the trip within the supervisor's stop band
-    /// `[tau_min / 2, 1.25 tau_max]`, and never below `base`.
+    /// The deceleration of a stop in `mode` from `(pose, twist)` (module docs, "Inside
+    /// the workspace"): `base`, unless the stop path at `base` leaves the static
+    /// workspace; then the deceleration that ends the stop half way to its edge, at most
+    /// the largest the tensions can make at the trip within the supervisor's stop band
+    /// `[tau_min / 2, 1.25 tau_max]`, and never below `base`. A ramp that starts outside
+    /// lasts at most two periods of the slowest elastic mode.
     fn deceleration_within_workspace(
         &mut self,
         robot: &Robot<N, M>,
+        mode: StopMode,
         pose: &SVector<f64, N>,
         twist: &SVector<f64, N>,
         pose_rate: &SVector<f64, N>,
@@ -368,12 +374,14 @@ impl<const N: usize, const M: usize> SafeStop<N, M> {
                 && exact.distribute(&g, &w, lo, hi).is_ok_and(|r| r.feasible)
         };
         // Already outside (the trip came on the way out): no pose ahead can hold the
-        // platform, so the stop is as short as the cables take without a hard stop, two
-        // periods of their slowest mode. Otherwise half way to the edge, when the stop at
-        // `base` would pass it.
+        // platform. The ramp's winches would drive it further out, so the ramp is as
+        // short as the cables take without a hard stop, two periods of their slowest
+        // mode; a controlled stop keeps its tension distribution within the limits and
+        // its deceleration. Otherwise half way to the edge, when the stop at `base` would
+        // pass it.
         if !holds(0.0) {
             let shortest = self.shortest_stop;
-            return if shortest.is_finite() && shortest > 0.0 {
+            return if mode == StopMode::Ramp && shortest.is_finite() && shortest > 0.0 {
                 (speed / shortest).max(base)
             } else {
                 base
