@@ -576,25 +576,8 @@ pub fn slowest_elastic_mode<const N: usize, const M: usize>(
     robot: &Robot<N, M>,
     pose: &SVector<f64, N>,
 ) -> Option<f64> {
-    let w = robot.wrench_matrix(pose);
-    let lengths = robot.lengths(pose);
-    let ea = robot.model().cable_properties.axial_stiffness;
-    let stiffness = DMatrix::<f64>::from_fn(N, N, |r, c| {
-        (0..M).map(|i| w[(r, i)] * w[(c, i)] * ea / lengths[i]).sum()
-    });
-    let mass = robot.mass_matrix(pose);
-    let mass = DMatrix::<f64>::from_fn(N, N, |r, c| mass[(r, c)]);
-    if !(stiffness.iter().chain(mass.iter()).all(|v| v.is_finite())) {
-        return None;
-    }
-    // lambda(M^-1 K) = lambda(L^-1 K L^-T) with M = L L^T, a symmetric problem.
-    let slowest = mass.cholesky().and_then(|chol| {
-        let l = chol.l();
-        let linv = l.try_inverse()?;
-        let reduced = &linv * stiffness * linv.transpose();
-        let reduced = (&reduced + reduced.transpose()) * 0.5;
-        Some(reduced.symmetric_eigenvalues().min())
-    })?;
+    let stiffness = cdpr_kinematics::modes::axial_stiffnesses(robot, pose);
+    let (slowest, _) = cdpr_kinematics::modes::cable_modes_squared(robot, pose, &stiffness)?;
     (slowest.is_finite() && slowest > 0.0).then(|| slowest.sqrt())
 }
 

@@ -753,6 +753,7 @@ fn small_platform() -> (Robot<6, 8>, SVector<f64, 6>) {
         },
         gravity: Vector3::new(0.0, 0.0, -9.81),
         defaulted: Vec::new(),
+        import_notes: Vec::new(),
     };
     (Robot::new(model).unwrap(), SVector::<f64, 6>::new(0.0, 0.0, 0.5, 0.0, 0.0, 0.0))
 }
