@@ -649,8 +649,8 @@ fn td_takes_the_models_own_limits_without_the_flags() {
     let (lo, hi) = (numbers(&limits["min"]), numbers(&limits["max"]));
     assert_eq!(lo, model.cables.iter().map(|c| c.tension_min).collect::<Vec<_>>());
     assert_eq!(hi, model.cables.iter().map(|c| c.tension_max).collect::<Vec<_>>());
-    // The library's answer with the same per-cable limits, to the last digit.
-    let robot = cdpr_model::DynRobot::<6>::new(model.clone()).unwrap();
+    // The library's answer on the same file with its per-cable limits, to the last digit.
+    let robot = cdpr_model::DynRobot::<6>::new(cdpr_model::io::load(&path).unwrap()).unwrap();
     let x = SVector::<f64, 6>::new(0.2, -0.1, 1.1, 0.0, 0.0, 0.0);
     let mut td = cdpr_kinematics::tension::DynTensionDistribution::<6>::for_robot(
         cdpr_kinematics::TdMethod::Qp,

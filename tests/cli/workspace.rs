@@ -39,7 +39,8 @@ fn hrpcable_vertical_line_at_reduced_limits() {
     let obj = v.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
     keys.sort();
-    assert_eq!(keys, ["inside", "points", "volume"]);
+    assert_eq!(keys, ["inside", "points", "tension_limits", "volume"]);
+    assert_eq!(v["tension_limits"]["source"], "flags");
     assert_eq!(v["points"], 30);
     let inside = v["inside"].as_u64().unwrap();
     assert!((14..=17).contains(&inside), "{inside}");
