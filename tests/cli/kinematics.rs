@@ -657,7 +657,7 @@ fn td_takes_the_models_own_limits_without_the_flags() {
         &robot,
     )
     .unwrap();
-    let w = robot.wrench_matrix(&x);
+    let w = wrench_matrix(&robot, KinematicModel::Point, &x).unwrap();
     let expected = td
         .distribute(&robot.gravity_wrench(&x), &w, robot.tension_min(), robot.tension_max())
         .unwrap();
