@@ -81,7 +81,9 @@ use alloc::vec::Vec;
 use cdpr_model::{CableAllocator, CableVector, GenericRobot, WrenchMatrix};
 use cdpr_qp::{BoxQp, EqualityQp, QpError, Status, WarmStart};
 use nalgebra::allocator::Allocator;
-use nalgebra::{Const, DMatrix, DefaultAllocator, Dim, Dyn, OMatrix, OVector, SVector, U1};
+use nalgebra::{
+    ComplexField, Const, DMatrix, DefaultAllocator, Dim, Dyn, OMatrix, OVector, SVector, U1,
+};
 
 use crate::error::{KinematicsError, Result, check_finite, check_len};
 use crate::ik::{KinematicModel, cable_geometry};
@@ -674,7 +676,7 @@ where
                 continue;
             }
             let along: f64 = (0..N).map(|r| u[r] * scaled_b[r]).sum();
-            let sigma = lambda.max(0.0).sqrt();
+            let sigma = ComplexField::sqrt(lambda.max(0.0));
             if along.abs() > tolerance + sigma * bound {
                 let certificate =
                     SVector::<f64, N>::from_fn(|r, _| scale[r] * u[r]) * along.signum();
@@ -697,7 +699,7 @@ where
         let mut reduced_b = [0.0; N];
         for (i, &k) in kept[..rank].iter().enumerate() {
             let u = eigen.eigenvectors.column(k);
-            let sigma = eigen.eigenvalues[k].sqrt();
+            let sigma = ComplexField::sqrt(eigen.eigenvalues[k]);
             for c in 0..m {
                 let dot: f64 = (0..N).map(|r| u[r] * scaled[(r, c)]).sum();
                 self.reduced_rows[c * rank + i] = dot / sigma;
@@ -728,7 +730,7 @@ where
                 // y = D U_r Sigma_r^-1 y_r: W^T y = A_r^T y_r and b^T y = b_r^T y_r.
                 let mut y = SVector::<f64, N>::zeros();
                 for (i, &k) in kept[..rank].iter().enumerate() {
-                    let sigma = eigen.eigenvalues[k].sqrt();
+                    let sigma = ComplexField::sqrt(eigen.eigenvalues[k]);
                     let u = eigen.eigenvectors.column(k);
                     y +=
                         SVector::<f64, N>::from_fn(|r, _| u[r]) * (sol.eq_multipliers()[i] / sigma);
